@@ -1,0 +1,53 @@
+"""Control modes, by name.
+
+The command enum `Mode` (STAND=0, DAMP=1) and the telemetry enum
+`FirmwareMode` (DAMP=0, STAND=1, MOVE=2) number the same modes differently.
+Everything in asimov-cli compares modes by these names, never by number.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+from asimov_cli.wire import edge_cloud_pb2 as pb
+
+
+class RobotMode(StrEnum):
+    """A firmware mode as reported in telemetry."""
+
+    DAMP = "DAMP"
+    STAND = "STAND"
+    MOVE = "MOVE"
+    UNKNOWN = "UNKNOWN"
+
+
+_FW_BY_NUMBER = {
+    pb.FW_MODE_DAMP: RobotMode.DAMP,
+    pb.FW_MODE_STAND: RobotMode.STAND,
+    pb.FW_MODE_MOVE: RobotMode.MOVE,
+}
+
+
+def mode_from_telemetry(fw_mode: int) -> RobotMode:
+    """The RobotMode for an `EdgeTelemetry.fw_mode` value (UNKNOWN for a newer value)."""
+    return _FW_BY_NUMBER.get(fw_mode, RobotMode.UNKNOWN)  # type: ignore[call-overload]
+
+
+def mode_from_command(mode: int) -> RobotMode:
+    """The RobotMode a `ModeCommand.mode` value asks for."""
+    if mode == pb.MODE_STAND:
+        return RobotMode.STAND
+    if mode == pb.MODE_DAMP:
+        return RobotMode.DAMP
+    return RobotMode.UNKNOWN
+
+
+def parse_mode(text: str) -> RobotMode:
+    """A RobotMode from user text ("stand", "DAMP", "move"); ValueError otherwise."""
+    try:
+        mode = RobotMode(text.strip().upper())
+    except ValueError:
+        raise ValueError(f"unknown mode {text!r}; expected DAMP, STAND or MOVE") from None
+    if mode is RobotMode.UNKNOWN:
+        raise ValueError(f"unknown mode {text!r}; expected DAMP, STAND or MOVE")
+    return mode

@@ -1,0 +1,1 @@
+"""The one shared connection to a robot: `RobotSession` over a `Transport`."""

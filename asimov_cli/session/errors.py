@@ -1,0 +1,53 @@
+"""Errors a user can meet, each with the exit code the CLI gives it.
+
+Exit codes follow the vendor CLI: 1 error, 2 usage or bad input, 3 not
+reached (a mode never reported, no robot found), 4 cancelled, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+
+class AsimovError(Exception):
+    """Base of every error shown to the user as one line on stderr."""
+
+    exit_code = 1
+
+
+class UsageError(AsimovError):
+    """Bad input or options; nothing was sent to the robot."""
+
+    exit_code = 2
+
+
+class LinkError(AsimovError):
+    """The link to the robot could not be made or was lost."""
+
+
+class ServerUnreachable(LinkError):
+    """The LiveKit server did not answer at its URL within the connect timeout."""
+
+
+class AuthError(LinkError):
+    """The token was rejected or lacks a grant this command needs."""
+
+
+class RobotNotFound(LinkError):
+    """No robot appeared in the room within the discovery timeout."""
+
+    exit_code = 3
+
+
+class RobotLeft(LinkError):
+    """The robot left the room and did not come back."""
+
+
+class NotReached(AsimovError):
+    """A state the command waited for was never reported (e.g. a mode)."""
+
+    exit_code = 3
+
+
+class Cancelled(AsimovError):
+    """The user declined a confirmation."""
+
+    exit_code = 4

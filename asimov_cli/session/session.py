@@ -1,0 +1,228 @@
+"""`RobotSession`: the one connection every command opens.
+
+    async with RobotSession(transport) as robot:
+        await robot.send(codec.velocity(vx=0.3))
+        async for frame in robot.telemetry():
+            ...
+
+The session owns decoding, the command envelope (timestamp and sequence), the
+latest state, the link's freshness and fan-out of telemetry and events to any
+number of readers. Transports only move bytes.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections import deque
+from collections.abc import AsyncIterator, Callable
+from types import TracebackType
+from typing import Generic, TypeVar
+
+from asimov_cli.model.modes import RobotMode
+from asimov_cli.model.state import (
+    LOST_AFTER_S,
+    STALE_AFTER_S,
+    EventFrame,
+    LinkHealth,
+    TelemetryFrame,
+    link_health,
+)
+from asimov_cli.session.errors import LinkError, NotReached
+from asimov_cli.session.transport import Transport
+from asimov_cli.wire import codec
+from asimov_cli.wire import edge_cloud_pb2 as pb
+
+T = TypeVar("T")
+_CLOSED = object()
+
+
+class _Fanout(Generic[T]):
+    """Bounded queues, one per reader. A slow reader loses its oldest items, never blocks."""
+
+    def __init__(self, maxsize: int) -> None:
+        self._maxsize = maxsize
+        self._queues: set[asyncio.Queue[object]] = set()
+
+    def subscribe(self) -> asyncio.Queue[object]:
+        queue: asyncio.Queue[object] = asyncio.Queue(self._maxsize)
+        self._queues.add(queue)
+        return queue
+
+    def unsubscribe(self, queue: asyncio.Queue[object]) -> None:
+        self._queues.discard(queue)
+
+    def publish(self, item: object) -> None:
+        for queue in self._queues:
+            if queue.full():
+                queue.get_nowait()
+            queue.put_nowait(item)
+
+
+class RobotSession:
+    """An open link to one robot: send commands, read telemetry and events, wait for state."""
+
+    def __init__(
+        self,
+        transport: Transport,
+        *,
+        stale_after: float = STALE_AFTER_S,
+        lost_after: float = LOST_AFTER_S,
+        monotonic: Callable[[], float] = time.monotonic,
+        clock_us: Callable[[], int] = codec.now_us,
+    ) -> None:
+        self.transport = transport
+        self.stale_after = stale_after
+        self.lost_after = lost_after
+        self._monotonic = monotonic
+        self._clock_us = clock_us
+        self._encoder = codec.CommandEncoder(clock_us)
+        self.telemetry_stats = codec.DecodeStats()
+        self.event_stats = codec.DecodeStats()
+        self.latest: TelemetryFrame | None = None
+        # The last commands this session sent, newest last (bounded: a walk sends 10/s).
+        self.sent: deque[pb.CloudCommand] = deque(maxlen=256)
+        self._telemetry = _Fanout[TelemetryFrame](64)
+        self._events = _Fanout[EventFrame](256)
+        self._error: Exception | None = None
+        self._state_changed = asyncio.Event()
+        self._open = False
+
+    # ------------------------------------------------------------ lifecycle
+    async def __aenter__(self) -> RobotSession:
+        await self.transport.open(self)
+        self._open = True
+        return self
+
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        await self.close()
+
+    async def close(self) -> None:
+        """Disconnect and end every reader's stream."""
+        if self._open:
+            self._open = False
+            try:
+                await self.transport.close()
+            finally:
+                self._telemetry.publish(_CLOSED)
+                self._events.publish(_CLOSED)
+                self._wake()
+
+    # --------------------------------------------------- TransportSink side
+    def on_telemetry(self, payload: bytes, received_us: int) -> None:
+        """Decode and fan out one frame; bad bytes are only counted."""
+        message = codec.decode_telemetry(payload, self.telemetry_stats)
+        if message is None:
+            return
+        frame = TelemetryFrame(message, received_us, self._monotonic())
+        self.latest = frame
+        self._telemetry.publish(frame)
+        self._wake()
+
+    def on_event(self, payload: bytes, received_us: int) -> None:
+        """Decode and fan out one system event; bad bytes are only counted."""
+        message = codec.decode_event(payload, self.event_stats)
+        if message is not None:
+            self._events.publish(EventFrame(message, received_us))
+
+    def on_link_lost(self, error: Exception) -> None:
+        """Remember why the link ended; every reader and waiter raises it."""
+        self._error = error
+        self._telemetry.publish(error)
+        self._events.publish(error)
+        self._wake()
+
+    def _wake(self) -> None:
+        self._state_changed.set()
+        self._state_changed = asyncio.Event()
+
+    # ------------------------------------------------------------- commands
+    async def send(self, body: codec.CommandBody) -> pb.CloudCommand:
+        """Wrap `body` in the next CloudCommand envelope and send it reliably."""
+        self._raise_if_lost()
+        command = self._encoder.envelope(body)
+        await self.transport.send_command(command.SerializeToString())
+        self.sent.append(command)
+        return command
+
+    async def stop(self) -> pb.CloudCommand:
+        """Send a zero velocity."""
+        return await self.send(codec.zero_velocity())
+
+    # -------------------------------------------------------------- streams
+    async def _stream(self, fanout: _Fanout[T]) -> AsyncIterator[T]:
+        self._raise_if_lost()
+        queue = fanout.subscribe()
+        try:
+            while True:
+                item = await queue.get()
+                if item is _CLOSED:
+                    return
+                if isinstance(item, Exception):
+                    raise item
+                yield item  # type: ignore[misc]
+        finally:
+            fanout.unsubscribe(queue)
+
+    def telemetry(self) -> AsyncIterator[TelemetryFrame]:
+        """Telemetry frames from now on; ends when the session closes."""
+        return self._stream(self._telemetry)
+
+    def events(self) -> AsyncIterator[EventFrame]:
+        """System events from now on; ends when the session closes."""
+        return self._stream(self._events)
+
+    # ---------------------------------------------------------------- state
+    @property
+    def health(self) -> LinkHealth:
+        """Freshness of the latest telemetry: waiting, fresh, stale or lost."""
+        last = self.latest.received_mono if self.latest is not None else None
+        return link_health(last, self._monotonic(), self.stale_after, self.lost_after)
+
+    @property
+    def age_s(self) -> float | None:
+        """Seconds since the latest telemetry frame, None before the first."""
+        if self.latest is None:
+            return None
+        return self._monotonic() - self.latest.received_mono
+
+    def _raise_if_lost(self) -> None:
+        if self._error is not None:
+            raise self._error
+
+    async def wait_for(
+        self, predicate: Callable[[TelemetryFrame], bool], timeout: float, what: str
+    ) -> TelemetryFrame:
+        """The first fresh frame (the latest included) for which `predicate` holds.
+
+        Raises NotReached after `timeout` seconds, or the link's error if it is lost.
+        """
+        deadline = self._monotonic() + timeout
+        while True:
+            self._raise_if_lost()
+            frame = self.latest
+            if frame is not None and self.health is LinkHealth.FRESH and predicate(frame):
+                return frame
+            remaining = deadline - self._monotonic()
+            if remaining <= 0:
+                seen = f"last seen {frame.mode}" if frame is not None else "no telemetry"
+                raise NotReached(f"{what} not reported within {timeout:g} s ({seen})")
+            if not self._open:
+                raise LinkError("session is closed")
+            try:
+                await asyncio.wait_for(self._state_changed.wait(), min(remaining, 0.1))
+            except TimeoutError:
+                pass
+
+    async def wait_for_mode(self, mode: RobotMode, timeout: float = 5.0) -> TelemetryFrame:
+        """Wait until telemetry reports `mode` (compared by name)."""
+        return await self.wait_for(lambda f: f.mode is mode, timeout, f"mode {mode}")
+
+    async def wait_for_telemetry(self, timeout: float = 5.0) -> TelemetryFrame:
+        """Wait for the first (or a fresh) telemetry frame."""
+        return await self.wait_for(lambda f: True, timeout, "telemetry")

@@ -1,0 +1,71 @@
+"""The link interfaces: what a session needs from a transport, and a robot from its side.
+
+A transport carries three flows: lossy telemetry frames in, reliable system
+events in, reliable commands out. Payloads are raw protobuf bytes; decoding
+belongs to the session (client side) and to the robot (robot side), so every
+transport is tested by the same bytes.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Callable
+from typing import Protocol
+
+
+class TransportSink(Protocol):
+    """Where a transport delivers what it receives. Called on the event loop thread."""
+
+    def on_telemetry(self, payload: bytes, received_us: int) -> None:
+        """One telemetry frame arrived (lossy: frames may be missing)."""
+
+    def on_event(self, payload: bytes, received_us: int) -> None:
+        """One system event arrived (reliable, in order)."""
+
+    def on_link_lost(self, error: Exception) -> None:
+        """The link is gone for good (e.g. the robot left and did not return)."""
+
+
+class Transport(abc.ABC):
+    """The client side of a link to one robot."""
+
+    @abc.abstractmethod
+    async def open(self, sink: TransportSink) -> None:
+        """Connect and start delivering to `sink`; raise a LinkError if that fails."""
+
+    @abc.abstractmethod
+    async def send_command(self, payload: bytes) -> None:
+        """Send one encoded CloudCommand reliably to the robot."""
+
+    @abc.abstractmethod
+    async def close(self) -> None:
+        """Disconnect; safe to call twice and after a failed open."""
+
+    @property
+    @abc.abstractmethod
+    def description(self) -> str:
+        """Where this transport goes, for messages (e.g. "sim", "room robot-1 at ws://…")."""
+
+
+CommandHandler = Callable[[bytes, int], None]
+"""Called on the robot side with (payload, received_us) for each command packet."""
+
+
+class RobotEndpoint(abc.ABC):
+    """The robot's side of a link: what the simulated robot speaks through."""
+
+    @abc.abstractmethod
+    async def open(self, on_command: CommandHandler) -> None:
+        """Join the link and start delivering command packets to `on_command`."""
+
+    @abc.abstractmethod
+    def push_telemetry(self, payload: bytes) -> bool:
+        """Offer one telemetry frame (lossy, never blocks); False when it was dropped."""
+
+    @abc.abstractmethod
+    async def send_event(self, payload: bytes) -> None:
+        """Send one system event reliably."""
+
+    @abc.abstractmethod
+    async def close(self) -> None:
+        """Leave the link; safe to call twice."""

@@ -1,0 +1,1 @@
+"""Transport implementations: in-process (the built-in simulator) and LiveKit."""

@@ -1,0 +1,214 @@
+"""Pure codec: validated command builders, the CloudCommand envelope, and decoders.
+
+Nothing here does I/O. Builders raise `CommandError` (a ValueError with one
+clear sentence) before anything can be sent; decoders never raise on bad bytes,
+they count what they could not read and let the stream go on.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+from google.protobuf.message import DecodeError
+
+from asimov_cli.wire import edge_cloud_pb2 as pb
+
+JOINT_COUNT = 25
+VX_LIMIT = 2.0  # m/s
+VY_LIMIT = 1.0  # m/s
+VYAW_LIMIT = 2.0  # rad/s
+KP_MAX = 500.0
+KD_MAX = 5.0
+# LiveKit's guidance for one reliable data packet (facts §2); the SDK refuses
+# anything over 64,000 bytes, but large reliable packets stall the channel.
+MAX_COMMAND_BYTES = 15 * 1024
+
+CommandBody = pb.VelocityCommand | pb.TrajectoryRequest | pb.ModeCommand
+ModeName = Literal["STAND", "DAMP"]
+
+
+class CommandError(ValueError):
+    """A command that must not be sent; the message says why in one sentence."""
+
+
+def _finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise CommandError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise CommandError(f"{name} must be a finite number, got {value}")
+    return float(value)
+
+
+def _within(name: str, value: float, low: float, high: float, unit: str) -> float:
+    value = _finite(name, value)
+    if not low <= value <= high:
+        raise CommandError(f"{name}={value:g} is outside {low:g}..{high:g} {unit}".rstrip())
+    return value
+
+
+def velocity(vx: float = 0.0, vy: float = 0.0, vyaw: float = 0.0) -> pb.VelocityCommand:
+    """A validated VelocityCommand (vx ±2 m/s, vy ±1 m/s, vyaw ±2 rad/s)."""
+    return pb.VelocityCommand(
+        vx=_within("vx", vx, -VX_LIMIT, VX_LIMIT, "m/s"),
+        vy=_within("vy", vy, -VY_LIMIT, VY_LIMIT, "m/s"),
+        vyaw=_within("vyaw", vyaw, -VYAW_LIMIT, VYAW_LIMIT, "rad/s"),
+    )
+
+
+def zero_velocity() -> pb.VelocityCommand:
+    """The stop command sent on every way out of a motion command."""
+    return pb.VelocityCommand(vx=0.0, vy=0.0, vyaw=0.0)
+
+
+def mode(name: ModeName) -> pb.ModeCommand:
+    """A ModeCommand by name: "STAND" or "DAMP" (never by number; see modes.py)."""
+    if name == "STAND":
+        return pb.ModeCommand(mode=pb.MODE_STAND)
+    if name == "DAMP":
+        return pb.ModeCommand(mode=pb.MODE_DAMP)
+    raise CommandError(f"mode must be STAND or DAMP, got {name!r}")
+
+
+def _gains(name: str, values: Sequence[float] | None, high: float) -> list[float]:
+    if values is None or len(values) == 0:
+        return []
+    if len(values) != JOINT_COUNT:
+        raise CommandError(f"{name} needs {JOINT_COUNT} values or none, got {len(values)}")
+    return [_within(f"{name}[{i}]", v, 0.0, high, "") for i, v in enumerate(values)]
+
+
+def joint_segment(
+    positions: Sequence[float],
+    kp: Sequence[float] | None = None,
+    kd: Sequence[float] | None = None,
+    duration: float = 0.0,
+) -> pb.JointSegment:
+    """A validated JointSegment: 25 finite positions (rad); kp 0–500, kd 0–5, all or none."""
+    if len(positions) != JOINT_COUNT:
+        raise CommandError(
+            f"a joint segment needs exactly {JOINT_COUNT} positions, got {len(positions)}"
+        )
+    pos = [_finite(f"positions[{i}]", v) for i, v in enumerate(positions)]
+    dur = _finite("duration", duration)
+    if dur < 0:
+        raise CommandError(f"duration must not be negative, got {dur:g}")
+    return pb.JointSegment(
+        positions=pos, kp=_gains("kp", kp, KP_MAX), kd=_gains("kd", kd, KD_MAX), duration=dur
+    )
+
+
+def full_trajectory(
+    segments: Sequence[pb.JointSegment], upper_only: bool = False
+) -> pb.TrajectoryRequest:
+    """A TrajectoryRequest carrying the segments in full."""
+    if not segments:
+        raise CommandError("a trajectory needs at least one segment")
+    return pb.TrajectoryRequest(
+        full=pb.FullTrajectory(segments=list(segments)), upper_only=upper_only
+    )
+
+
+def stored_trajectory(trajectory_id: str, upper_only: bool = False) -> pb.TrajectoryRequest:
+    """A TrajectoryRequest naming a trajectory stored on the robot."""
+    if not trajectory_id.strip():
+        raise CommandError("a stored trajectory id must not be empty")
+    return pb.TrajectoryRequest(id=trajectory_id, upper_only=upper_only)
+
+
+def now_us() -> int:
+    """Wall-clock time in microseconds since the epoch."""
+    return time.time_ns() // 1000
+
+
+class CommandEncoder:
+    """Wraps command bodies in CloudCommand envelopes for one session.
+
+    Every envelope carries `timestamp_us` and a sequence number that increases
+    by one per command, starting at `first_sequence`.
+    """
+
+    def __init__(self, clock_us: Callable[[], int] = now_us, first_sequence: int = 1) -> None:
+        self._clock_us = clock_us
+        self._next = first_sequence
+
+    @property
+    def next_sequence(self) -> int:
+        """The sequence number the next envelope will carry."""
+        return self._next
+
+    def envelope(self, body: CommandBody) -> pb.CloudCommand:
+        """The next CloudCommand for `body`; raises CommandError if it is too large."""
+        cmd = pb.CloudCommand(timestamp_us=self._clock_us(), sequence=self._next)
+        if isinstance(body, pb.VelocityCommand):
+            cmd.velocity.CopyFrom(body)
+        elif isinstance(body, pb.TrajectoryRequest):
+            cmd.trajectory.CopyFrom(body)
+        elif isinstance(body, pb.ModeCommand):
+            cmd.mode.CopyFrom(body)
+        else:
+            raise CommandError(f"not a command body: {type(body).__name__}")
+        size = cmd.ByteSize()
+        if size > MAX_COMMAND_BYTES:
+            raise CommandError(
+                f"command is {size} bytes, over the {MAX_COMMAND_BYTES}-byte packet limit"
+            )
+        self._next = (self._next + 1) & 0xFFFFFFFF
+        return cmd
+
+
+@dataclass
+class DecodeStats:
+    """What a decoder could not read: counted, never raised."""
+
+    ok: int = 0
+    empty: int = 0
+    malformed: int = 0
+    last_error: str = ""
+
+    @property
+    def bad(self) -> int:
+        """Payloads that were dropped (empty or malformed)."""
+        return self.empty + self.malformed
+
+
+def _parse(message: pb.EdgeTelemetry | pb.EdgeEvent, payload: bytes, stats: DecodeStats) -> bool:
+    if not payload:
+        stats.empty += 1
+        stats.last_error = f"empty {type(message).__name__} payload"
+        return False
+    try:
+        message.ParseFromString(payload)
+    except (DecodeError, ValueError, RuntimeError) as exc:
+        stats.malformed += 1
+        stats.last_error = f"malformed {type(message).__name__} ({len(payload)} bytes): {exc}"
+        return False
+    stats.ok += 1
+    return True
+
+
+def decode_telemetry(payload: bytes, stats: DecodeStats) -> pb.EdgeTelemetry | None:
+    """Parse one telemetry frame; None (and a count in `stats`) when it cannot be read."""
+    message = pb.EdgeTelemetry()
+    return message if _parse(message, payload, stats) else None
+
+
+def decode_event(payload: bytes, stats: DecodeStats) -> pb.EdgeEvent | None:
+    """Parse one system event; None (and a count in `stats`) when it cannot be read."""
+    message = pb.EdgeEvent()
+    return message if _parse(message, payload, stats) else None
+
+
+def decode_command(payload: bytes) -> pb.CloudCommand | None:
+    """Parse one CloudCommand (the robot's side); None when it cannot be read."""
+    if not payload:
+        return None
+    message = pb.CloudCommand()
+    try:
+        message.ParseFromString(payload)
+    except (DecodeError, ValueError, RuntimeError):
+        return None
+    return message
