@@ -21,7 +21,7 @@ class RobotMode(StrEnum):
     UNKNOWN = "UNKNOWN"
 
 
-_FW_BY_NUMBER = {
+_FW_BY_NUMBER: dict[int, RobotMode] = {
     pb.FW_MODE_DAMP: RobotMode.DAMP,
     pb.FW_MODE_STAND: RobotMode.STAND,
     pb.FW_MODE_MOVE: RobotMode.MOVE,
@@ -30,7 +30,7 @@ _FW_BY_NUMBER = {
 
 def mode_from_telemetry(fw_mode: int) -> RobotMode:
     """The RobotMode for an `EdgeTelemetry.fw_mode` value (UNKNOWN for a newer value)."""
-    return _FW_BY_NUMBER.get(fw_mode, RobotMode.UNKNOWN)  # type: ignore[call-overload]
+    return _FW_BY_NUMBER.get(int(fw_mode), RobotMode.UNKNOWN)
 
 
 def mode_from_command(mode: int) -> RobotMode:

@@ -50,7 +50,7 @@ class EventFrame:
 
     @property
     def kind(self) -> str:
-        """"error", "diagnostics", "controller", or "" for an event with none set."""
+        """The event kind: error, diagnostics, controller, or empty when none is set."""
         return self.message.WhichOneof("event") or ""
 
 

@@ -13,6 +13,7 @@ number of readers. Transports only move bytes.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import time
 from collections import deque
 from collections.abc import AsyncIterator, Callable
@@ -214,10 +215,8 @@ class RobotSession:
                 raise NotReached(f"{what} not reported within {timeout:g} s ({seen})")
             if not self._open:
                 raise LinkError("session is closed")
-            try:
+            with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(self._state_changed.wait(), min(remaining, 0.1))
-            except TimeoutError:
-                pass
 
     async def wait_for_mode(self, mode: RobotMode, timeout: float = 5.0) -> TelemetryFrame:
         """Wait until telemetry reports `mode` (compared by name)."""

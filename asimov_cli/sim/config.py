@@ -1,0 +1,93 @@
+"""The simulated robot's knobs and the constants its models share.
+
+Two clocks run in the simulator. *Sim time* drives physics: the STAND ramp,
+the arming hold, gait, heating, diagnostics and periodic errors. *Link time*
+(sim time divided by `time_scale`, i.e. real seconds under `SimRunner`) drives
+what is about the client's sending rate: the velocity watchdog and the
+controller timeout, because a client re-sends at 10 Hz of real time however
+fast the physics runs. With `time_scale=1` the two are the same.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from asimov_cli.model.modes import RobotMode
+
+STAND_RAMP_S = 1.0
+"""Sim seconds from a STAND command in DAMP until telemetry reports STAND."""
+
+ARM_HOLD_S = 0.5
+"""Sim seconds the body must stay upright in STAND before it is armed (facts §3)."""
+
+UPRIGHT_GRAVITY_Z = -0.87
+"""Projected gravity z below this counts as upright (facts §3)."""
+
+FALLEN_GRAVITY_Z = -0.5
+"""Projected gravity z above this, after a collapse from MOVE, is a detected fall."""
+
+OVERTEMP_TRIP_C = 80.0
+OVERTEMP_CLEAR_C = 70.0
+TEMP_HIGH_TRIP_C = 60.0
+TEMP_HIGH_CLEAR_C = 55.0
+
+CAN_BUS_MOTORS = (7, 6, 6, 6)
+"""Motors on each of the four CAN buses (25 in all)."""
+
+CONTROL_LOOP_HZ = 500.0
+POLICY_HZ = 50.0
+
+
+@dataclass
+class SimConfig:
+    """How the simulated robot behaves: its seed, speed, start state and fault knobs.
+
+    seed: makes every random choice (sensor noise, drops, fall direction) repeatable.
+    time_scale: sim seconds per real second under `SimRunner` (50 heats a motor fast).
+    start_mode / armed: the in-process robot starts standing and armed, so a
+        velocity moves it at once; `armed=False` starts the arming hold from zero.
+    telemetry_hz: frames per real second published by `SimRunner`.
+    drop_fraction: share of telemetry frames lost on the way (seeded).
+    stale_fw_ms: firmware data is this much older when forwarded (`fw_age_ms` and a
+        lagging `fw_timestamp_us`).
+    stop_telemetry_after_s: `SimRunner` stops publishing telemetry after this many
+        real seconds (link-lost tests); events keep flowing.
+    controller_timeout_s: link seconds without a command before the controller
+        times out (a ControllerEvent with reason "timeout").
+    error_every_s: sim seconds between periodic EdgeError events (None: never).
+    ambient_c: temperature the motors cool toward.
+    velocity_timeout_s: link seconds without a velocity in MOVE before the robot
+        stops walking (see `SimRobot`).
+    diagnostics_every_s: sim seconds between EdgeDiagnostics events.
+    camera_active / mic_active: reported in diagnostics; they also decide whether
+        telemetry carries recent media timestamps.
+    """
+
+    seed: int = 0
+    time_scale: float = 1.0
+    start_mode: RobotMode = RobotMode.STAND
+    armed: bool = True
+    telemetry_hz: float = 10.0
+    drop_fraction: float = 0.0
+    stale_fw_ms: int = 0
+    stop_telemetry_after_s: float | None = None
+    controller_timeout_s: float = 5.0
+    error_every_s: float | None = None
+    ambient_c: float = 30.0
+    velocity_timeout_s: float = 0.5
+    diagnostics_every_s: float = 1.0
+    camera_active: bool = True
+    mic_active: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.time_scale > 0:
+            raise ValueError(f"time_scale must be positive, got {self.time_scale}")
+        if not self.telemetry_hz > 0:
+            raise ValueError(f"telemetry_hz must be positive, got {self.telemetry_hz}")
+        if not 0.0 <= self.drop_fraction <= 1.0:
+            raise ValueError(f"drop_fraction must be within 0..1, got {self.drop_fraction}")
+        if self.stale_fw_ms < 0:
+            raise ValueError(f"stale_fw_ms must not be negative, got {self.stale_fw_ms}")
+        self.start_mode = RobotMode(self.start_mode)  # accepts "DAMP" as well as the enum
+        if self.start_mode is RobotMode.UNKNOWN:
+            raise ValueError("start_mode must be DAMP, STAND or MOVE")

@@ -1,0 +1,147 @@
+"""System events of the simulated edge: diagnostics, controller changes and errors.
+
+Events are built when they happen and queued; `SimRunner` sends them on the
+reliable system channel. Every event gets the next sequence number and the
+edge clock's timestamp when it is built.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from asimov_cli.sim.config import CAN_BUS_MOTORS, CONTROL_LOOP_HZ, POLICY_HZ, SimConfig
+from asimov_cli.wire import edge_cloud_pb2 as pb
+
+CLOUD = "cloud"
+
+PERIODIC_ERRORS: tuple[tuple[pb.Subsystem, str, str], ...] = (
+    (pb.SUBSYSTEM_CAMERA, "CAMERA_OPEN_FAILED", "simulated: camera device busy"),
+    (pb.SUBSYSTEM_FW_LINK, "FW_LINK_TIMEOUT", "simulated: firmware frame late"),
+    (pb.SUBSYSTEM_MIC, "MIC_OVERRUN", "simulated: audio buffer overrun"),
+)
+"""What `error_every_s` emits, chosen by the seeded generator."""
+
+
+@dataclass
+class _Bus:
+    motors: int
+    sent: float = 0.0
+    missed: int = 0
+    errors: int = 0
+    bus_offs: int = 0
+
+
+class EdgeEvents:
+    """The edge's event source: call `step` as sim time passes, `pop` to collect events."""
+
+    def __init__(self, config: SimConfig, rng: random.Random, clock_us: Callable[[], int]) -> None:
+        self._config = config
+        self._rng = rng
+        self._clock_us = clock_us
+        self._sequence = 0
+        self._pending: list[pb.EdgeEvent] = []
+        self._buses = [_Bus(motors) for motors in CAN_BUS_MOTORS]
+        self.onnx_count = 0.0
+        self._window_inferences = 0.0
+        self.controller = ""
+        self._last_command_link_s = 0.0
+        self._next_diagnostics_s = config.diagnostics_every_s
+        self._next_error_s = config.error_every_s
+
+    # ------------------------------------------------------------ queueing
+    def _emit(self, event: pb.EdgeEvent) -> pb.EdgeEvent:
+        self._sequence = (self._sequence + 1) & 0xFFFFFFFF
+        event.timestamp_us = self._clock_us()
+        event.sequence = self._sequence
+        self._pending.append(event)
+        return event
+
+    def pop(self) -> list[pb.EdgeEvent]:
+        """The events built since the last call, oldest first."""
+        events, self._pending = self._pending, []
+        return events
+
+    @property
+    def pending(self) -> bool:
+        """True when events are waiting to be sent."""
+        return bool(self._pending)
+
+    # ------------------------------------------------------------- sources
+    def error(self, subsystem: pb.Subsystem, code: str, message: str) -> pb.EdgeEvent:
+        """Queue an EdgeError."""
+        return self._emit(
+            pb.EdgeEvent(error=pb.EdgeError(subsystem=subsystem, code=code, message=message))
+        )
+
+    def command_received(self, link_s: float) -> None:
+        """A command arrived: the cloud holds (or takes) control."""
+        self._last_command_link_s = link_s
+        if self.controller != CLOUD:
+            self._controller_change(CLOUD, "acquired")
+
+    def _controller_change(self, current: str, reason: str) -> None:
+        previous, self.controller = self.controller, current
+        self._emit(
+            pb.EdgeEvent(
+                controller=pb.ControllerEvent(previous=previous, current=current, reason=reason)
+            )
+        )
+
+    def step(self, dt: float, sim_s: float, link_s: float, policy_running: bool) -> None:
+        """Advance counters by `dt` sim seconds and queue whatever became due."""
+        for bus in self._buses:
+            bus.sent += bus.motors * CONTROL_LOOP_HZ * dt
+        if policy_running:
+            self.onnx_count += POLICY_HZ * dt
+            self._window_inferences += POLICY_HZ * dt
+        if (
+            self.controller == CLOUD
+            and link_s - self._last_command_link_s > self._config.controller_timeout_s
+        ):
+            self._controller_change("", "timeout")
+        if sim_s >= self._next_diagnostics_s - 1e-9:
+            self._next_diagnostics_s += self._config.diagnostics_every_s
+            self._emit(pb.EdgeEvent(diagnostics=self._diagnostics()))
+        every = self._config.error_every_s
+        due = self._next_error_s
+        if every is not None and due is not None and sim_s >= due - 1e-9:
+            self._next_error_s = due + every
+            self.error(*self._rng.choice(PERIODIC_ERRORS))
+
+    def _diagnostics(self) -> pb.EdgeDiagnostics:
+        health = []
+        for bus in self._buses:
+            # A rare lost frame or error frame, so the counters look alive.
+            if self._rng.random() < 0.05:
+                bus.missed += 1
+            if self._rng.random() < 0.02:
+                bus.errors += 1
+            sent = int(bus.sent)
+            health.append(
+                pb.CanBusHealth(
+                    frames_sent=sent,
+                    frames_received=max(0, sent - bus.missed),
+                    errors=bus.errors,
+                    bus_offs=bus.bus_offs,
+                )
+            )
+        if self._window_inferences >= 1.0:
+            avg = self._rng.uniform(2.0, 2.4)
+            peak = avg + self._rng.uniform(0.3, 1.5)
+        else:
+            avg = peak = 0.0
+        self._window_inferences = 0.0
+        return pb.EdgeDiagnostics(
+            can_health=health,
+            onnx_avg_ms=avg,
+            onnx_max_ms=peak,
+            onnx_count=int(self.onnx_count),
+            controller=self.controller,
+            provisioned=True,
+            cloud_connected=True,
+            ble_connected=False,
+            camera_active=self._config.camera_active,
+            mic_active=self._config.mic_active,
+        )

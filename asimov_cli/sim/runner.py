@@ -1,0 +1,150 @@
+"""`SimRunner`: runs a `SimRobot` in real time over a `RobotEndpoint`.
+
+One task ticks at `telemetry_hz` of *real* time, so the link carries the load
+a real robot puts on it whatever the `time_scale`; each tick advances the
+physics by the real time that passed times `time_scale` and publishes one
+frame. A second task sends system events as soon as they are due (a command's
+controller event goes out at once, not at the next tick).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from types import TracebackType
+
+from asimov_cli.session.transport import RobotEndpoint
+from asimov_cli.sim.robot import SimRobot
+
+log = logging.getLogger(__name__)
+
+
+class SimRunner:
+    """Drives `robot` through `endpoint`: commands in, telemetry and events out.
+
+    `async with SimRunner(robot, endpoint):` starts and stops it; or call
+    `start()` / `stop()`, or `run()` to serve until cancelled. Counters
+    (`frames_pushed`, `frames_dropped`, `frames_refused`, `events_sent`) say what
+    happened to each frame: dropped by `drop_fraction`, refused by a full link.
+    """
+
+    def __init__(self, robot: SimRobot, endpoint: RobotEndpoint) -> None:
+        self.robot = robot
+        self.endpoint = endpoint
+        self.frames_pushed = 0
+        self.frames_dropped = 0
+        self.frames_refused = 0
+        self.events_sent = 0
+        self._paused = False
+        self._tasks: list[asyncio.Task[None]] = []
+        self._wake = asyncio.Event()
+        self._started_at: float | None = None
+        self._stopped = asyncio.Event()
+
+    # ------------------------------------------------------------ lifecycle
+    async def start(self) -> None:
+        """Open the endpoint and start the telemetry and event tasks."""
+        if self._tasks:
+            return
+        await self.endpoint.open(self._on_command)
+        self._stopped.clear()
+        self._started_at = asyncio.get_running_loop().time()
+        self._tasks = [
+            asyncio.create_task(self._tick_loop(), name="sim-telemetry"),
+            asyncio.create_task(self._event_loop(), name="sim-events"),
+        ]
+
+    async def stop(self) -> None:
+        """Cancel the tasks, wait for them to end, and close the endpoint."""
+        tasks, self._tasks = self._tasks, []
+        for task in tasks:
+            task.cancel()
+        for task in tasks:
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+        self._stopped.set()
+        await self.endpoint.close()
+
+    async def run(self) -> None:
+        """Start and serve until cancelled or stopped, then stop cleanly."""
+        await self.start()
+        try:
+            await self._stopped.wait()
+        finally:
+            await self.stop()
+
+    async def __aenter__(self) -> SimRunner:
+        await self.start()
+        return self
+
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        await self.stop()
+
+    # -------------------------------------------------------------- control
+    def pause_telemetry(self) -> None:
+        """Stop publishing telemetry (the robot keeps running); events keep flowing."""
+        self._paused = True
+
+    def resume_telemetry(self) -> None:
+        """Publish telemetry again after `pause_telemetry`."""
+        self._paused = False
+
+    @property
+    def telemetry_paused(self) -> bool:
+        """True while telemetry is not published (paused or past `stop_telemetry_after_s`)."""
+        if self._paused:
+            return True
+        limit = self.robot.config.stop_telemetry_after_s
+        if limit is None or self._started_at is None:
+            return False
+        return asyncio.get_running_loop().time() - self._started_at >= limit
+
+    # ---------------------------------------------------------------- tasks
+    def _on_command(self, payload: bytes, received_us: int) -> None:
+        self.robot.handle_command(payload, received_us)
+        self._wake.set()
+
+    async def _tick_loop(self) -> None:
+        loop = asyncio.get_running_loop()
+        config = self.robot.config
+        period = 1.0 / config.telemetry_hz
+        last = loop.time()
+        deadline = last
+        while True:
+            deadline += period
+            now = loop.time()
+            if deadline < now:  # fell behind (a busy machine): do not try to catch up
+                deadline = now
+            await asyncio.sleep(deadline - now)
+            now = loop.time()
+            self.robot.step((now - last) * config.time_scale)
+            last = now
+            payload = self.robot.telemetry_frame()
+            if self.telemetry_paused:
+                pass
+            elif payload is None:
+                self.frames_dropped += 1
+            elif self.endpoint.push_telemetry(payload):
+                self.frames_pushed += 1
+            else:
+                self.frames_refused += 1
+            if self.robot.events.pending:
+                self._wake.set()
+
+    async def _event_loop(self) -> None:
+        while True:
+            await self._wake.wait()
+            self._wake.clear()
+            for event in self.robot.pop_events():
+                try:
+                    await self.endpoint.send_event(event.SerializeToString())
+                except Exception as exc:  # the link is the endpoint's business; keep serving
+                    log.warning("simulated robot could not send an event: %s", exc)
+                else:
+                    self.events_sent += 1
