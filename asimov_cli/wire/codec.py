@@ -26,6 +26,7 @@ KD_MAX = 5.0
 # LiveKit's guidance for one reliable data packet (facts §2); the SDK refuses
 # anything over 64,000 bytes, but large reliable packets stall the channel.
 MAX_COMMAND_BYTES = 15 * 1024
+FLOAT32_MAX = 3.4028234663852886e38
 
 CommandBody = pb.VelocityCommand | pb.TrajectoryRequest | pb.ModeCommand
 ModeName = Literal["STAND", "DAMP"]
@@ -41,6 +42,16 @@ def _finite(name: str, value: float) -> float:
     if not math.isfinite(value):
         raise CommandError(f"{name} must be a finite number, got {value}")
     return float(value)
+
+
+def _float32(name: str, value: float) -> float:
+    value = _finite(name, value)
+    if abs(value) > FLOAT32_MAX:
+        # The wire carries float32: a larger finite value would arrive as infinity.
+        raise CommandError(
+            f"{name} must fit a 32-bit float (at most {FLOAT32_MAX:.7g}), got {value:g}"
+        )
+    return value
 
 
 def _within(name: str, value: float, low: float, high: float, unit: str) -> float:
@@ -92,10 +103,11 @@ def joint_segment(
         raise CommandError(
             f"a joint segment needs exactly {JOINT_COUNT} positions, got {len(positions)}"
         )
-    pos = [_finite(f"positions[{i}]", v) for i, v in enumerate(positions)]
+    pos = [_float32(f"positions[{i}]", v) for i, v in enumerate(positions)]
     dur = _finite("duration", duration)
     if dur < 0:
         raise CommandError(f"duration must not be negative, got {dur:g}")
+    dur = _float32("duration", dur)
     return pb.JointSegment(
         positions=pos, kp=_gains("kp", kp, KP_MAX), kd=_gains("kd", kd, KD_MAX), duration=dur
     )
