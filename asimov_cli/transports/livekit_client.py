@@ -1,0 +1,260 @@
+"""`LiveKitTransport`: the client side of a link to a robot in a LiveKit room.
+
+Telemetry arrives on the robot's data track `telemetry`, system events as
+reliable data packets with topic `system`, and commands leave as reliable
+data packets with topic `commands`, addressed to the robot alone.
+
+The robot is the participant that publishes the `telemetry` data track, or
+the one named by `robot_identity`. When it leaves, the transport waits
+`rejoin_timeout` seconds for it to come back (a restart, a network blip)
+before it reports RobotLeft; telemetry resumes by itself when the track is
+published again.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+
+from livekit import rtc
+from livekit.rtc.participant import PublishDataError
+
+from asimov_cli.session.errors import (
+    AsimovError,
+    AuthError,
+    LinkError,
+    RobotLeft,
+    RobotNotFound,
+    UsageError,
+)
+from asimov_cli.session.transport import Transport, TransportSink
+from asimov_cli.transports.livekit_connect import (
+    COMMANDS_TOPIC,
+    SYSTEM_TOPIC,
+    TELEMETRY_TRACK,
+    connect_room,
+    disconnect_reason,
+    leave_room,
+)
+from asimov_cli.transports.livekit_token import check_token, read_claims
+from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
+
+log = logging.getLogger(__name__)
+
+
+class LiveKitTransport(Transport):
+    """Joins the room named in `token` at `url` and talks to the robot found there."""
+
+    def __init__(
+        self,
+        url: str,
+        token: str,
+        *,
+        robot_identity: str | None = None,
+        connect_timeout: float = 10.0,
+        discovery_timeout: float = 10.0,
+        rejoin_timeout: float = 10.0,
+    ) -> None:
+        self.url = url
+        self.robot_identity = robot_identity
+        self.connect_timeout = connect_timeout
+        self.discovery_timeout = discovery_timeout
+        self.rejoin_timeout = rejoin_timeout
+        self._token = token
+        self.room_name = _room_of(token)
+        self._room: rtc.Room | None = None
+        self._sink: TransportSink | None = None
+        self._robot: str | None = robot_identity
+        self._robot_present = False
+        self._found = asyncio.Event()
+        self._seen: list[str] = []
+        self._reader: asyncio.Task[None] | None = None
+        self._rejoin_timer: asyncio.TimerHandle | None = None
+        self._lost: LinkError | None = None
+        self._closing = False
+
+    @property
+    def description(self) -> str:
+        robot = f", robot {self._robot}" if self._robot else ""
+        return f"room {self.room_name} at {self.url}{robot}"
+
+    @property
+    def robot(self) -> str | None:
+        """The robot's identity once it is known."""
+        return self._robot
+
+    # ------------------------------------------------------------ lifecycle
+    async def open(self, sink: TransportSink) -> None:
+        check_token(self._token, needs_subscribe=True)
+        self._sink = sink
+        room = rtc.Room()
+        self._room = room
+        # Handlers go on before connecting: tracks already published in the
+        # room are announced by `data_track_published` right after the join.
+        room.on("participant_connected", self._on_participant_connected)
+        room.on("participant_disconnected", self._on_participant_disconnected)
+        room.on("data_track_published", self._on_data_track_published)
+        room.on("data_received", self._on_data_received)
+        room.on("disconnected", self._on_disconnected)
+        try:
+            await connect_room(room, self.url, self._token, self.connect_timeout)
+            if not room.local_participant.permissions.can_publish_data:
+                raise AuthError(
+                    f"the LiveKit server does not let {room.local_participant.identity} "
+                    f"publish data in room {self.room_name}: commands cannot be sent"
+                )
+            for participant in room.remote_participants.values():
+                self._on_participant_connected(participant)
+            await self._discover()
+        except BaseException:
+            await self.close()
+            raise
+
+    async def _discover(self) -> None:
+        try:
+            await asyncio.wait_for(self._found.wait(), self.discovery_timeout)
+        except TimeoutError:
+            seen = ", ".join(self._seen) if self._seen else "none"
+            if self.robot_identity is not None:
+                what = f"robot {self.robot_identity} not in room {self.room_name}"
+            else:
+                what = (
+                    f"no robot in room {self.room_name} (no participant publishes "
+                    f"a {TELEMETRY_TRACK!r} data track)"
+                )
+            raise RobotNotFound(
+                f"{what} within {self.discovery_timeout:g} s; participants seen: {seen}"
+            ) from None
+
+    async def close(self) -> None:
+        self._closing = True
+        self._cancel_rejoin_timer()
+        reader, self._reader = self._reader, None
+        if reader is not None:
+            reader.cancel()
+            with contextlib.suppress(asyncio.CancelledError, Exception):
+                await asyncio.wait_for(reader, 2.0)
+        room, self._room = self._room, None
+        if room is not None:
+            await leave_room(room)
+
+    # -------------------------------------------------------------- commands
+    async def send_command(self, payload: bytes) -> None:
+        if self._lost is not None:
+            raise self._lost
+        if len(payload) > MAX_COMMAND_BYTES:
+            raise UsageError(
+                f"command is {len(payload)} bytes, over the {MAX_COMMAND_BYTES}-byte packet limit"
+            )
+        room = self._room
+        if room is None or not room.isconnected():
+            raise LinkError(f"not connected to {self.description}")
+        robot = self._robot
+        if robot is None or not self._robot_present:
+            raise LinkError(f"robot {robot or '?'} is not in room {self.room_name} right now")
+        try:
+            # asyncio.timeout, not wait_for: no extra task, so no extra loop turn per command.
+            async with asyncio.timeout(self.connect_timeout):
+                await room.local_participant.publish_data(
+                    bytes(payload),
+                    reliable=True,
+                    topic=COMMANDS_TOPIC,
+                    destination_identities=[robot],
+                )
+        except TimeoutError:
+            raise LinkError(
+                f"sending a command to robot {robot} timed out after {self.connect_timeout:g} s"
+            ) from None
+        except PublishDataError as exc:
+            raise LinkError(f"sending a command to robot {robot} failed: {exc.message}") from None
+
+    # ---------------------------------------------------------- room events
+    def _saw(self, identity: str) -> None:
+        if identity not in self._seen:
+            self._seen.append(identity)
+
+    def _on_participant_connected(self, participant: rtc.RemoteParticipant) -> None:
+        self._saw(participant.identity)
+        if participant.identity == self._robot:
+            self._robot_present = True
+            self._cancel_rejoin_timer()
+            if self.robot_identity is not None:
+                self._found.set()
+
+    def _on_participant_disconnected(self, participant: rtc.RemoteParticipant) -> None:
+        if participant.identity != self._robot or self._closing:
+            return
+        self._robot_present = False
+        self._cancel_rejoin_timer()
+        loop = asyncio.get_running_loop()
+        self._rejoin_timer = loop.call_later(self.rejoin_timeout, self._robot_gone)
+        log.info("robot %s left room %s; waiting for it to return", self._robot, self.room_name)
+
+    def _on_data_track_published(self, track: rtc.RemoteDataTrack) -> None:
+        publisher = track.publisher_identity
+        self._saw(publisher)
+        if track.info.name != TELEMETRY_TRACK:
+            return
+        if self._robot is None:
+            self._robot = publisher
+        if publisher != self._robot:
+            log.warning("ignoring telemetry from %s: the robot is %s", publisher, self._robot)
+            return
+        self._robot_present = True
+        self._cancel_rejoin_timer()
+        if self._reader is not None:
+            self._reader.cancel()
+        self._reader = asyncio.get_running_loop().create_task(self._read_telemetry(track))
+        self._found.set()
+
+    def _on_data_received(self, packet: rtc.DataPacket) -> None:
+        if packet.topic != SYSTEM_TOPIC or self._sink is None:
+            return
+        sender = packet.participant.identity if packet.participant is not None else None
+        if sender is None or sender != self._robot:
+            return
+        self._sink.on_event(packet.data, now_us())
+
+    def _on_disconnected(self, reason: int) -> None:
+        if self._closing or self._sink is None or self._lost is not None:
+            return
+        self._lost = LinkError(
+            f"disconnected from the LiveKit server at {self.url} ({disconnect_reason(reason)})"
+        )
+        self._sink.on_link_lost(self._lost)
+
+    # ------------------------------------------------------------- internals
+    async def _read_telemetry(self, track: rtc.RemoteDataTrack) -> None:
+        stream = track.subscribe()
+        try:
+            async for frame in stream:
+                if self._sink is not None:
+                    self._sink.on_telemetry(frame.payload, now_us())
+        except rtc.SubscribeDataTrackError as exc:
+            log.warning("telemetry subscription from %s ended: %s", track.publisher_identity, exc)
+        finally:
+            stream.close()
+
+    def _robot_gone(self) -> None:
+        self._rejoin_timer = None
+        if self._robot_present or self._closing or self._sink is None:
+            return
+        self._lost = RobotLeft(
+            f"robot {self._robot} left room {self.room_name} and did not return "
+            f"within {self.rejoin_timeout:g} s"
+        )
+        self._sink.on_link_lost(self._lost)
+
+    def _cancel_rejoin_timer(self) -> None:
+        if self._rejoin_timer is not None:
+            self._rejoin_timer.cancel()
+            self._rejoin_timer = None
+
+
+def _room_of(token: str) -> str:
+    """The room a token names, for messages; "?" when it cannot be read (open() says why)."""
+    try:
+        return read_claims(token).room or "?"
+    except AsimovError:
+        return "?"
