@@ -12,9 +12,11 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+from collections.abc import Callable
 from types import TracebackType
 
 from asimov_cli.session.transport import RobotEndpoint
+from asimov_cli.sim.record import ReceivedCommand
 from asimov_cli.sim.robot import SimRobot
 
 log = logging.getLogger(__name__)
@@ -24,14 +26,22 @@ class SimRunner:
     """Drives `robot` through `endpoint`: commands in, telemetry and events out.
 
     `async with SimRunner(robot, endpoint):` starts and stops it; or call
-    `start()` / `stop()`, or `run()` to serve until cancelled. Counters
+    `start()` / `stop()`, or `run()` to serve until cancelled. `on_received` is
+    called with each decoded command (e.g. to log what crossed the wire). Counters
     (`frames_pushed`, `frames_dropped`, `frames_refused`, `events_sent`) say what
     happened to each frame: dropped by `drop_fraction`, refused by a full link.
     """
 
-    def __init__(self, robot: SimRobot, endpoint: RobotEndpoint) -> None:
+    def __init__(
+        self,
+        robot: SimRobot,
+        endpoint: RobotEndpoint,
+        *,
+        on_received: Callable[[ReceivedCommand], None] | None = None,
+    ) -> None:
         self.robot = robot
         self.endpoint = endpoint
+        self.on_received = on_received
         self.frames_pushed = 0
         self.frames_dropped = 0
         self.frames_refused = 0
@@ -107,7 +117,9 @@ class SimRunner:
 
     # ---------------------------------------------------------------- tasks
     def _on_command(self, payload: bytes, received_us: int) -> None:
-        self.robot.handle_command(payload, received_us)
+        record = self.robot.handle_command(payload, received_us)
+        if record is not None and self.on_received is not None:
+            self.on_received(record)
         self._wake.set()
 
     async def _tick_loop(self) -> None:

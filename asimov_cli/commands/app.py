@@ -1,0 +1,114 @@
+"""The root `asimov` command: global connection options, `--version`, and the verbs.
+
+Each verb lives in its own module with a `register(app)` function. Verb modules
+import only typer, rich and the light layers at import time; the simulator,
+LiveKit and Textual load inside the command that needs them.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+
+from asimov_cli import __version__
+from asimov_cli.commands import options, output, sim, stand, tail
+from asimov_cli.config import ConnectionFlags
+from asimov_cli.session.errors import AsimovError
+
+app = typer.Typer(
+    name="asimov",
+    help="Teleop and inspect the Asimov humanoid robot over LiveKit, or a built-in simulator.\n\n"
+    "Pick the robot with --sim, or --url and credentials (flags, then LIVEKIT_* / ASIMOV_* "
+    "environment variables, then a profile). Machine output (--json) goes to stdout, "
+    "everything else to stderr.",
+    epilog="Exit codes: 0 done, 1 error, 2 usage, 3 not reached, 4 cancelled, "
+    "130 interrupted, 141 output closed early.",
+    rich_markup_mode="rich",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+for verb in (tail, stand, sim):
+    verb.register(app)
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        typer.echo(f"asimov {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def root(
+    ctx: typer.Context,
+    sim: options.Sim = False,
+    url: options.Url = None,
+    room: options.Room = None,
+    token: options.Token = None,
+    api_key: options.ApiKey = None,
+    api_secret: options.ApiSecret = None,
+    robot: options.Robot = None,
+    profile: options.Profile = None,
+    connect_timeout: options.ConnectTimeout = None,
+    discovery_timeout: options.DiscoveryTimeout = None,
+    rejoin_timeout: options.RejoinTimeout = None,
+    sim_set: options.SimSet = None,
+    verbose: Annotated[
+        int,
+        typer.Option(
+            "--verbose",
+            "-v",
+            count=True,
+            help="Log more to stderr: -v info (and the LiveKit SDK's log), -vv debug.",
+        ),
+    ] = 0,
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            "-V",
+            is_eager=True,
+            callback=_show_version,
+            help="Print the version and exit.",
+        ),
+    ] = False,
+) -> None:
+    """Teleop and inspect the Asimov humanoid robot."""
+    if ctx.resilient_parsing:  # shell completion: no files, no errors
+        return
+    output.configure_logging(verbose)
+    flags = ConnectionFlags(
+        sim=sim,
+        url=url,
+        room=room,
+        token=token,
+        api_key=api_key,
+        api_secret=api_secret,
+        robot=robot,
+        profile=profile,
+        connect_timeout=connect_timeout,
+        discovery_timeout=discovery_timeout,
+        rejoin_timeout=rejoin_timeout,
+        sim_settings=tuple(sim_set or ()),
+    )
+    try:
+        resolved = options.build_connection_options(flags)
+    except AsimovError as error:
+        # Raised when a command asks for the options, so `asimov tail --help` still works.
+        options.defer_error(ctx, error)
+        return
+    for warning in resolved.warnings:
+        output.warn(warning)
+    ctx.obj = resolved
+
+
+def main() -> None:
+    """The `asimov` console script (and `python -m asimov_cli`)."""
+    try:
+        with output.user_errors():
+            app(prog_name="asimov")
+    except typer.Exit as done:
+        sys.exit(done.exit_code)

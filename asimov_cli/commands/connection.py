@@ -1,0 +1,112 @@
+"""Opening the one robot session every command uses, from resolved ConnectionOptions.
+
+`--sim` runs the simulated robot in this process, joined to the session by an
+in-process link; anything else is a LiveKit room. The simulator and LiveKit are
+imported only here, inside `open_session`, so `asimov --help` loads neither.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import enum
+import types
+import typing
+from collections.abc import AsyncIterator
+from typing import TYPE_CHECKING
+
+from asimov_cli.config import ConnectionOptions, validate_connection
+from asimov_cli.session.errors import UsageError
+from asimov_cli.session.session import RobotSession
+
+if TYPE_CHECKING:
+    from asimov_cli.sim import SimConfig
+
+
+@contextlib.asynccontextmanager
+async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession]:
+    """An open RobotSession to the robot `options` name; closed (and the sim stopped) on exit.
+
+    Raises UsageError for options that cannot reach a robot, before connecting.
+    Waiting for the first telemetry is the caller's job.
+    """
+    validate_connection(options)
+    if options.sim:
+        from asimov_cli.sim import SimRobot, SimRunner
+        from asimov_cli.transports.inprocess import InProcessLink
+
+        config = sim_config(options.sim_settings)
+        link = InProcessLink()
+        async with SimRunner(SimRobot(config), link.robot), RobotSession(link.client) as session:
+            yield session
+        return
+
+    from asimov_cli.transports.livekit import LiveKitTransport, default_identity, mint_token
+
+    assert options.url is not None  # validate_connection checked it
+    token = options.token
+    if not token:
+        assert options.api_key and options.api_secret and options.room
+        token = mint_token(options.api_key, options.api_secret, options.room, default_identity())
+    transport = LiveKitTransport(
+        options.url,
+        token,
+        robot_identity=options.robot,
+        connect_timeout=options.connect_timeout,
+        discovery_timeout=options.discovery_timeout,
+        rejoin_timeout=options.rejoin_timeout,
+    )
+    async with RobotSession(transport) as session:
+        yield session
+
+
+def sim_config(settings: tuple[str, ...]) -> SimConfig:
+    """A SimConfig with `KEY=VALUE` overrides (from `--sim-set`); UsageError names a bad one."""
+    from asimov_cli.sim import SimConfig
+
+    hints = typing.get_type_hints(SimConfig)
+    known = [f.name for f in dataclasses.fields(SimConfig)]
+    values: dict[str, object] = {}
+    for setting in settings:
+        key, sep, text = setting.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or key not in known:
+            raise UsageError(
+                f"--sim-set wants KEY=VALUE with KEY one of: {', '.join(known)}; got {setting!r}"
+            )
+        try:
+            values[key] = _coerce(text.strip(), hints[key])
+        except ValueError:
+            wanted = getattr(hints[key], "__name__", str(hints[key]))
+            raise UsageError(f"--sim-set {key}: cannot read {text!r} as {wanted}") from None
+    try:
+        return SimConfig(**values)  # type: ignore[arg-type]
+    except ValueError as error:
+        raise UsageError(f"--sim-set: {error}") from None
+
+
+_TRUE = {"1", "true", "yes", "on"}
+_FALSE = {"0", "false", "no", "off"}
+
+
+def _coerce(text: str, hint: object) -> object:
+    """`text` as a value of type `hint` (bool, int, float, str, an Enum, or `X | None`)."""
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        options = [arg for arg in typing.get_args(hint) if arg is not type(None)]
+        if text.lower() in ("none", "null", ""):
+            return None
+        return _coerce(text, options[0])
+    if hint is bool:
+        if text.lower() in _TRUE:
+            return True
+        if text.lower() in _FALSE:
+            return False
+        raise ValueError(text)
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        for member in hint:
+            if text.upper() in (member.name, str(member.value).upper()):
+                return member
+        raise ValueError(text)
+    if hint in (int, float, str):
+        return hint(text)
+    raise ValueError(text)

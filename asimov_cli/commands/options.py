@@ -1,0 +1,174 @@
+"""The global connection options, shared by every command through `ctx.obj`.
+
+The root callback turns them into a `ConnectionOptions` (asimov_cli.config)
+in `ctx.obj`; each command reads it back with `connection_options(ctx)`, which
+also raises any error the options had (deferred so `--help` always works).
+Reachability is checked later, by `open_session`, so a command's own input
+errors come first.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Annotated
+
+import typer
+
+from asimov_cli.commands.output import user_errors
+from asimov_cli.config import (
+    ConnectionFlags,
+    ConnectionOptions,
+    load_profile_file,
+    profile_path,
+    resolve_connection,
+)
+from asimov_cli.session.errors import AsimovError
+
+_DEFERRED_ERROR = "asimov.connection_error"
+CONNECTION = "Connection"
+SIMULATOR = "Simulator"
+
+Sim = Annotated[
+    bool,
+    typer.Option(
+        "--sim",
+        help="Talk to the built-in simulated robot (no network, no credentials). "
+        "The environment and profiles are then ignored.",
+        rich_help_panel=SIMULATOR,
+    ),
+]
+SimSet = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--sim-set",
+        metavar="KEY=VALUE",
+        help="Override one simulator setting, e.g. time_scale=20, error_every_s=2, "
+        "stop_telemetry_after_s=3 (repeatable; for demos and tests).",
+        rich_help_panel=SIMULATOR,
+    ),
+]
+Url = Annotated[
+    str | None,
+    typer.Option(
+        "--url",
+        metavar="URL",
+        help="LiveKit server, e.g. wss://example.livekit.cloud. (env: LIVEKIT_URL)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Room = Annotated[
+    str | None,
+    typer.Option(
+        "--room",
+        metavar="ROOM",
+        help="Room the robot is in, e.g. robot-<serial>; needed to mint a token "
+        "(no default). (env: ASIMOV_ROOM)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Token = Annotated[
+    str | None,
+    typer.Option(
+        "--token",
+        metavar="JWT",
+        help="Access token to join with (used as given). (env: LIVEKIT_TOKEN)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+ApiKey = Annotated[
+    str | None,
+    typer.Option(
+        "--api-key",
+        metavar="KEY",
+        help="API key to mint a token with (with --api-secret and --room). (env: LIVEKIT_API_KEY)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+ApiSecret = Annotated[
+    str | None,
+    typer.Option(
+        "--api-secret",
+        metavar="SECRET",
+        help="API secret to mint a token with. (env: LIVEKIT_API_SECRET)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Robot = Annotated[
+    str | None,
+    typer.Option(
+        "--robot",
+        metavar="IDENTITY",
+        help="The robot's participant identity (default: whoever publishes the "
+        "telemetry track). (env: ASIMOV_ROBOT)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Profile = Annotated[
+    str | None,
+    typer.Option(
+        "--profile",
+        "-p",
+        metavar="NAME",
+        help="Profile from profiles.toml in the config dir (flags and environment "
+        "override its values; default: its `default` key). (env: ASIMOV_PROFILE)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+ConnectTimeout = Annotated[
+    float | None,
+    typer.Option(
+        "--connect-timeout",
+        metavar="S",
+        help="Seconds to wait for the server. Default: 10.",
+        rich_help_panel=CONNECTION,
+    ),
+]
+DiscoveryTimeout = Annotated[
+    float | None,
+    typer.Option(
+        "--discovery-timeout",
+        metavar="S",
+        help="Seconds to wait for the robot to appear in the room. Default: 10.",
+        rich_help_panel=CONNECTION,
+    ),
+]
+
+
+RejoinTimeout = Annotated[
+    float | None,
+    typer.Option(
+        "--rejoin-timeout",
+        metavar="S",
+        help="Seconds to wait for a robot that left the room (a restart) to come back "
+        "before giving up. Default: 10.",
+        rich_help_panel=CONNECTION,
+    ),
+]
+
+
+def build_connection_options(flags: ConnectionFlags) -> ConnectionOptions:
+    """Resolve `flags` against the environment and the profile file (unvalidated)."""
+    env = dict(os.environ)
+    profile_file = None if flags.sim else load_profile_file(profile_path(env))
+    return resolve_connection(flags, env, profile_file, validate=False)
+
+
+def defer_error(ctx: typer.Context, error: AsimovError) -> None:
+    """Keep a connection-option error for `connection_options` to raise."""
+    ctx.meta[_DEFERRED_ERROR] = error
+
+
+def connection_options(ctx: typer.Context) -> ConnectionOptions:
+    """The ConnectionOptions the root callback stored for this invocation.
+
+    A bad option (an unknown profile, `--sim` with `--url`, ...) ends the command
+    here with its one-line error and exit code 2.
+    """
+    error = ctx.meta.get(_DEFERRED_ERROR)
+    if isinstance(error, AsimovError):
+        with user_errors():
+            raise error
+    options = ctx.find_root().obj
+    if not isinstance(options, ConnectionOptions):
+        raise RuntimeError("the root callback did not run")  # a wiring bug, not user input
+    return options

@@ -1,0 +1,65 @@
+"""`asimov stand`: ask the robot to STAND and wait until telemetry reports it.
+
+STAND is the way out of DAMP: the robot stiffens to its stand pose (no balance
+loop). The command is sent once, never repeated (facts §3), and the exit code
+says whether the robot got there: 0 reached, 3 not reported in time.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import typer
+
+from asimov_cli.commands.connection import open_session
+from asimov_cli.commands.options import connection_options
+from asimov_cli.commands.output import run_async, write_line
+from asimov_cli.config import ConnectionOptions
+from asimov_cli.model.modes import RobotMode
+from asimov_cli.wire import codec
+
+
+def register(app: typer.Typer) -> None:
+    """Add `stand` to the root app."""
+    app.command("stand")(stand)
+
+
+def stand(
+    ctx: typer.Context,
+    timeout: Annotated[
+        float,
+        typer.Option(
+            "--timeout", min=0.001, metavar="S", help="Seconds to wait for STAND to be reported."
+        ),
+    ] = 10.0,
+    no_wait: Annotated[
+        bool, typer.Option("--no-wait", help="Send the command and exit without waiting.")
+    ] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the result as one JSON object.")
+    ] = False,
+) -> None:
+    """Send STAND once and wait until the robot reports STAND."""
+    conn = connection_options(ctx)
+    run_async(_stand(conn, timeout, no_wait, as_json))
+
+
+async def _stand(conn: ConnectionOptions, timeout: float, no_wait: bool, as_json: bool) -> None:
+    async with open_session(conn) as robot:
+        # The robot must be there (and its state known) before anything is sent.
+        before = await robot.wait_for_telemetry(min(timeout, conn.discovery_timeout))
+        sent = await robot.send(codec.mode("STAND"))
+        reached = None if no_wait else await robot.wait_for_mode(RobotMode.STAND, timeout)
+    result = {
+        "sent": "MODE_STAND",
+        "sequence": sent.sequence,
+        "mode_before": str(before.mode),
+        "mode": str(reached.mode) if reached is not None else None,
+    }
+    if as_json:
+        write_line(json.dumps(result, separators=(",", ":")))
+    elif reached is None:
+        write_line(f"STAND sent (seq {sent.sequence}); not waiting")
+    else:
+        write_line(f"robot is in STAND (was {before.mode}; seq {sent.sequence})")

@@ -1,0 +1,315 @@
+"""`asimov tail telemetry|events`: follow the robot's streams, for people or for jq.
+
+Human view: one compact line per frame or event on stdout. `--json`: one JSON
+object per line (NDJSON, flushed per line), the wire's field names and enum
+names, plus `received_us` (when this machine received it, µs since the epoch).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+from collections.abc import AsyncGenerator, AsyncIterator, Callable, Sequence
+from enum import StrEnum
+from typing import Annotated, TypeVar, cast
+
+import typer
+from rich.text import Text
+
+from asimov_cli.commands.connection import open_session
+from asimov_cli.commands.options import connection_options
+from asimov_cli.commands.output import (
+    run_async,
+    stdout_console,
+    user_errors,
+    warn,
+    write_line,
+)
+from asimov_cli.commands.tail_view import TelemetryView, event_line
+from asimov_cli.config import ConnectionOptions
+from asimov_cli.model.state import EventFrame, TelemetryFrame
+from asimov_cli.session.errors import LinkError, NotReached, UsageError
+from asimov_cli.wire import edge_cloud_pb2 as pb
+
+T = TypeVar("T")
+
+RECEIVED_US = "received_us"
+TELEMETRY_FIELDS = (*(f.name for f in pb.EdgeTelemetry.DESCRIPTOR.fields), RECEIVED_US)
+EVENT_FIELDS = (*(f.name for f in pb.EdgeEvent.DESCRIPTOR.fields), RECEIVED_US)
+
+
+class EventKind(StrEnum):
+    """Which EdgeEvent is set."""
+
+    error = "error"
+    diagnostics = "diagnostics"
+    controller = "controller"
+
+
+Json = Annotated[bool, typer.Option("--json", help="One JSON object per line (NDJSON) on stdout.")]
+Count = Annotated[
+    int | None, typer.Option("--count", "-n", min=1, metavar="N", help="Stop after N lines.")
+]
+Once = Annotated[bool, typer.Option("--once", help="Print one line and exit (= --count 1).")]
+Timeout = Annotated[
+    float,
+    typer.Option("--timeout", min=0.001, metavar="S", help="Seconds to wait for the first one."),
+]
+
+
+def register(app: typer.Typer) -> None:
+    """Add `tail telemetry` and `tail events` to the root app."""
+    tail_app = typer.Typer(
+        help="Follow the robot's telemetry or system events until Ctrl-C (or --count).",
+        no_args_is_help=True,
+    )
+    tail_app.command("telemetry")(telemetry)
+    tail_app.command("events")(events)
+    app.add_typer(tail_app, name="tail")
+
+
+def telemetry(
+    ctx: typer.Context,
+    as_json: Json = False,
+    count: Count = None,
+    once: Once = False,
+    field: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--field",
+            "-f",
+            metavar="NAME",
+            help="Keep only this EdgeTelemetry field (repeatable), e.g. joint_temp; "
+            "received_us is always kept.",
+            autocompletion=lambda incomplete: _complete(TELEMETRY_FIELDS, incomplete),
+        ),
+    ] = None,
+    timeout: Timeout = 10.0,
+    gap_timeout: Annotated[
+        float,
+        typer.Option(
+            "--gap-timeout",
+            min=0.001,
+            metavar="S",
+            help="Seconds without a frame, after the first, before giving up (exit 1).",
+        ),
+    ] = 10.0,
+) -> None:
+    """Follow telemetry (10 Hz): sequence, mode, firmware age, hottest motor, tilt, alerts.
+
+    When frames stop for 2 s (the link is lost) a warning goes to stderr and the
+    tail keeps waiting: a restarted robot is picked up again by itself. After
+    --gap-timeout seconds without a frame it ends with exit code 1.
+    """
+    with user_errors():
+        limit = _limit(count, once)
+        fields = _fields(field, TELEMETRY_FIELDS, "telemetry")
+    options = connection_options(ctx)
+    emit = _emitter(lambda: _telemetry_dict(fields), TelemetryView().line, as_json, bool(fields))
+    run_async(_follow_telemetry(options, emit, limit, timeout, gap_timeout))
+
+
+def events(
+    ctx: typer.Context,
+    as_json: Json = False,
+    count: Count = None,
+    once: Once = False,
+    kind: Annotated[
+        list[EventKind] | None,
+        typer.Option("--kind", "-k", case_sensitive=False, help="Only this kind (repeatable)."),
+    ] = None,
+    field: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--field",
+            "-f",
+            metavar="NAME",
+            help="Keep only this EdgeEvent field (repeatable), e.g. diagnostics; "
+            "received_us is always kept.",
+            autocompletion=lambda incomplete: _complete(EVENT_FIELDS, incomplete),
+        ),
+    ] = None,
+    timeout: Timeout = 10.0,
+) -> None:
+    """Follow system events: errors, ~1/s diagnostics and controller changes.
+
+    --timeout bounds the wait for the first event of any kind; --kind only filters
+    what is printed (and counted).
+    """
+    with user_errors():
+        limit = _limit(count, once)
+        fields = _fields(field, EVENT_FIELDS, "event")
+    kinds = {str(k) for k in kind} if kind else None
+    options = connection_options(ctx)
+    emit = _emitter(lambda: _event_dict(fields), event_line, as_json, bool(fields))
+    run_async(_follow_events(options, emit, limit, timeout, kinds))
+
+
+# ------------------------------------------------------------------ input
+
+
+def _limit(count: int | None, once: bool) -> int | None:
+    if once and count is not None:
+        raise UsageError("--once and --count cannot be used together")
+    return 1 if once else count
+
+
+def _complete(names: Sequence[str], incomplete: str) -> list[str]:
+    return [name for name in names if name.startswith(incomplete)]
+
+
+def _fields(names: Sequence[str] | None, valid: Sequence[str], what: str) -> tuple[str, ...]:
+    """The requested fields in wire order, received_us last; () means all."""
+    if not names:
+        return ()
+    for name in names:
+        if name not in valid:
+            raise UsageError(f"unknown {what} field {name!r}; valid fields: {', '.join(valid)}")
+    return tuple(name for name in valid if name in names or name == RECEIVED_US)
+
+
+# ---------------------------------------------------------------- streams
+
+
+async def _follow_telemetry(
+    options: ConnectionOptions,
+    emit: Callable[[TelemetryFrame], None],
+    limit: int | None,
+    timeout: float,
+    gap_timeout: float,
+) -> None:
+    async with open_session(options) as session:
+        stream = session.telemetry()
+        gaps = _Gaps(session.lost_after, gap_timeout)
+        await _follow(stream, emit, limit, timeout, gaps, "telemetry")
+
+
+async def _follow_events(
+    options: ConnectionOptions,
+    emit: Callable[[EventFrame], None],
+    limit: int | None,
+    timeout: float,
+    kinds: set[str] | None,
+) -> None:
+    def keep(event: EventFrame) -> bool:
+        return kinds is None or event.kind in kinds
+
+    async with open_session(options) as session:
+        await _follow(session.events(), emit, limit, timeout, None, "events", keep)
+
+
+async def _follow(
+    stream: AsyncIterator[T],
+    emit: Callable[[T], None],
+    limit: int | None,
+    first_timeout: float,
+    gaps: _Gaps | None,
+    what: str,
+    keep: Callable[[T], bool] = lambda item: True,
+) -> None:
+    """Emit kept items until `limit`; NotReached if none arrives in time, LinkError on a gap."""
+    shown = received = 0
+    async with contextlib.aclosing(cast(AsyncGenerator[T, None], stream)) as items:
+        while limit is None or shown < limit:
+            try:
+                if received == 0 or gaps is None:
+                    async with asyncio.timeout(first_timeout if received == 0 else None):
+                        item = await anext(items)
+                else:
+                    item = await gaps.next(items, what)
+            except TimeoutError:
+                if received == 0:
+                    raise NotReached(f"no {what} within {first_timeout:g} s") from None
+                raise
+            except StopAsyncIteration:
+                raise LinkError(f"the link closed while following {what}") from None
+            received += 1
+            if keep(item):
+                emit(item)
+                shown += 1
+
+
+class _Gaps:
+    """Waits out a silent stream: a warning after `warn_after`, an error after `give_up_after`."""
+
+    def __init__(self, warn_after: float, give_up_after: float) -> None:
+        self.warn_after = min(warn_after, give_up_after)
+        self.give_up_after = give_up_after
+
+    async def next(self, items: AsyncGenerator[T, None], what: str) -> T:
+        # Wait on a task, never cancel the generator's own await: a cancelled
+        # async generator is finished for good, and the stream must go on.
+        loop = asyncio.get_running_loop()
+        started = loop.time()
+        pending = asyncio.ensure_future(anext(items))
+        try:
+            done, _ = await asyncio.wait({pending}, timeout=self.warn_after)
+            if not done:
+                warn(f"no {what} for {self.warn_after:g} s (link lost); waiting — Ctrl-C to stop")
+                rest = self.give_up_after - self.warn_after
+                done, _ = await asyncio.wait({pending}, timeout=rest)
+                if not done:
+                    raise LinkError(
+                        f"{what} stopped: nothing for {self.give_up_after:g} s (link lost)"
+                    )
+                if pending.exception() is None:
+                    warn(f"{what} resumed after {loop.time() - started:.1f} s")
+            return pending.result()
+        finally:
+            if not pending.done():
+                # The generator must be idle before anyone closes it.
+                pending.cancel()
+                await asyncio.wait({pending})
+
+
+# ----------------------------------------------------------------- output
+
+
+def _telemetry_dict(fields: tuple[str, ...]) -> Callable[[TelemetryFrame], dict[str, object]]:
+    from asimov_cli.wire import jsonify
+
+    def convert(frame: TelemetryFrame) -> dict[str, object]:
+        data = jsonify.telemetry_dict(frame.message)
+        data[RECEIVED_US] = frame.received_us
+        return {name: data[name] for name in fields} if fields else data
+
+    return convert
+
+
+def _event_dict(fields: tuple[str, ...]) -> Callable[[EventFrame], dict[str, object]]:
+    from asimov_cli.wire import jsonify
+
+    def convert(event: EventFrame) -> dict[str, object]:
+        data = jsonify.event_dict(event.message)
+        data[RECEIVED_US] = event.received_us
+        return {name: data[name] for name in fields} if fields else data
+
+    return convert
+
+
+def _emitter(
+    make_convert: Callable[[], Callable[[T], dict[str, object]]],
+    view: Callable[[T], Text],
+    as_json: bool,
+    selected: bool,
+) -> Callable[[T], None]:
+    """NDJSON lines, `name=value` pairs for selected fields, or the human view."""
+    convert = make_convert() if as_json or selected else None
+    if convert is not None and as_json:
+        from asimov_cli.wire.jsonify import dumps_line
+
+        return lambda item: write_line(dumps_line(convert(item)))
+    console = stdout_console()
+
+    def show(item: T) -> None:
+        if convert is not None:
+            pairs = (
+                f"{k}={json.dumps(v, separators=(',', ':'))}" for k, v in convert(item).items()
+            )
+            console.print(Text("  ".join(pairs)))
+        else:
+            console.print(view(item))
+        console.file.flush()
+
+    return show

@@ -1,0 +1,135 @@
+"""Human-readable lines for `asimov tail`: one compact line per telemetry frame or event.
+
+Rendered as Rich `Text` (never markup strings, so brackets in robot-sent text
+stay literal); the console decides about colour (NO_COLOR, not a terminal).
+"""
+
+from __future__ import annotations
+
+import math
+
+from rich.text import Text
+
+from asimov_cli.model.alerts import Severity, describe_alert, describe_error_flags
+from asimov_cli.model.joints import JOINT_NAMES
+from asimov_cli.model.modes import RobotMode
+from asimov_cli.model.state import EventFrame, TelemetryFrame
+from asimov_cli.wire import edge_cloud_pb2 as pb
+
+_MODE_STYLE = {RobotMode.DAMP: "yellow", RobotMode.STAND: "cyan", RobotMode.MOVE: "green"}
+_SEVERITY_STYLE = {Severity.CRITICAL: "bold red", Severity.WARNING: "yellow", Severity.INFO: "blue"}
+
+
+class TelemetryView:
+    """One line per frame: seq, mode, firmware age, gap, hottest motor, tilt, alerts, faults."""
+
+    def __init__(self) -> None:
+        self._previous: TelemetryFrame | None = None
+
+    def line(self, frame: TelemetryFrame) -> Text:
+        """The human line for `frame` (remembers it, to show the gap to the next)."""
+        message = frame.message
+        text = Text(f"#{message.sequence:<6} ")
+        mode = frame.mode
+        text.append(f"{mode:<5}", style=_MODE_STYLE.get(mode, "bold red"))
+        text.append(f"  fw_age {message.fw_age_ms}ms")
+        previous, self._previous = self._previous, frame
+        if previous is not None:
+            gap_ms = (frame.received_us - previous.received_us) / 1000
+            text.append(f"  dt {gap_ms:.0f}ms")
+            lost = message.sequence - previous.sequence - 1
+            if lost > 0:
+                text.append(f" (+{lost} lost)", style="yellow")
+        text.append(_hottest(message))
+        text.append(_tilt(message))
+        for alert in message.active_alerts:
+            info = describe_alert(alert.id)
+            source = _source_name(info.name, alert.source_id)
+            style = _severity_style(alert.severity)
+            text.append(f"  {info.name}({source} {alert.value}/{alert.threshold})", style=style)
+        if message.error_flags:
+            faults = describe_error_flags(message.error_flags)
+            names = [*(["DAMP_LATCHED"] if faults.damp_latched else []), *faults.faults]
+            text.append(f"  faults {','.join(names) or hex(faults.value)}", style="bold red")
+        return text
+
+
+def _hottest(message: pb.EdgeTelemetry) -> str:
+    temps = list(message.joint_temp)
+    if not temps:
+        return "  temp -"
+    index = max(range(len(temps)), key=temps.__getitem__)
+    name = JOINT_NAMES[index] if index < len(JOINT_NAMES) else f"motor {index}"
+    return f"  max {temps[index]:.1f}°C {name}"
+
+
+def _tilt(message: pb.EdgeTelemetry) -> str:
+    """Angle between the body's up axis and vertical, from the projected gravity vector."""
+    gravity = list(message.imu_gravity)
+    norm = math.sqrt(sum(g * g for g in gravity)) if len(gravity) == 3 else 0.0
+    if norm == 0.0:
+        return "  tilt -"
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, -gravity[2] / norm))))
+    return f"  tilt {tilt:.1f}° gz {gravity[2]:+.2f}"
+
+
+def _source_name(alert_name: str, source_id: int) -> str:
+    if alert_name.startswith("MOTOR_") and source_id < len(JOINT_NAMES):
+        return JOINT_NAMES[source_id]
+    return f"src {source_id}"
+
+
+def _severity_style(value: int) -> str:
+    try:
+        return _SEVERITY_STYLE[Severity(value)]
+    except ValueError:
+        return ""
+
+
+def event_line(event: EventFrame) -> Text:
+    """The human line for one system event."""
+    message = event.message
+    kind = event.kind or "empty"
+    text = Text(f"#{message.sequence:<6} ")
+    if kind == "error":
+        error = message.error
+        text.append(f"{kind:<11}", style="bold red")
+        text.append(f"  {_subsystem(error.subsystem)} {error.code}: {error.message}")
+    elif kind == "diagnostics":
+        diag = message.diagnostics
+        errors = sum(bus.errors for bus in diag.can_health)
+        bus_offs = sum(bus.bus_offs for bus in diag.can_health)
+        flags = [
+            name
+            for name, on in (
+                ("provisioned", diag.provisioned),
+                ("cloud", diag.cloud_connected),
+                ("ble", diag.ble_connected),
+                ("camera", diag.camera_active),
+                ("mic", diag.mic_active),
+            )
+            if on
+        ]
+        text.append(f"{kind:<11}", style="cyan")
+        text.append(
+            f"  controller {diag.controller or '-'}"
+            f"  onnx {diag.onnx_avg_ms:.2f}/{diag.onnx_max_ms:.2f} ms avg/max"
+            f"  CAN errors {errors} bus-offs {bus_offs}"
+            f"  [{' '.join(flags)}]"
+        )
+    elif kind == "controller":
+        change = message.controller
+        text.append(f"{kind:<11}", style="magenta")
+        text.append(
+            f"  {change.previous or '-'} -> {change.current or '-'} ({change.reason or '?'})"
+        )
+    else:
+        text.append(kind, style="dim")
+    return text
+
+
+def _subsystem(value: int) -> str:
+    try:
+        return pb.Subsystem.Name(value).removeprefix("SUBSYSTEM_")
+    except ValueError:
+        return f"SUBSYSTEM_{value}"

@@ -1,0 +1,345 @@
+"""Where the robot is: connection options from flags, the environment and profiles.
+
+Every setting is looked up flag first, then environment, then the selected
+profile in `profiles.toml`; the first one set wins (an empty environment
+variable counts as unset). Nothing here touches typer, rich or the network:
+`resolve_connection` is a pure function of what it is given, so every
+precedence case has a unit test. Only `profile_path` and `load_profile_file`
+read the environment's config directory and the disk.
+
+    [profiles.lab]
+    url = "wss://lab.example.com"
+    room = "robot-0042"
+    api_key = "APIxxxx"
+    api_secret = "..."        # a secret: the file must then be chmod 600
+    robot = "robot-0042"      # the robot's participant identity (optional)
+
+    default = "lab"           # used when neither --profile nor ASIMOV_PROFILE is set
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from asimov_cli.session.errors import UsageError
+
+DEFAULT_CONNECT_TIMEOUT_S = 10.0
+DEFAULT_DISCOVERY_TIMEOUT_S = 10.0
+DEFAULT_REJOIN_TIMEOUT_S = 10.0
+PROFILE_FILE_NAME = "profiles.toml"
+
+ENV_URL = "LIVEKIT_URL"
+ENV_TOKEN = "LIVEKIT_TOKEN"
+ENV_API_KEY = "LIVEKIT_API_KEY"
+ENV_API_SECRET = "LIVEKIT_API_SECRET"
+ENV_ROOM = "ASIMOV_ROOM"
+ENV_ROBOT = "ASIMOV_ROBOT"
+ENV_PROFILE = "ASIMOV_PROFILE"
+ENV_CONFIG_DIR = "ASIMOV_CONFIG_DIR"
+
+_TEXT_KEYS = ("url", "room", "token", "api_key", "api_secret", "robot")
+_NUMBER_KEYS = ("connect_timeout", "discovery_timeout", "rejoin_timeout")
+PROFILE_KEYS = _TEXT_KEYS + _NUMBER_KEYS
+SECRET_KEYS = ("api_secret", "token")
+_ENV_BY_KEY = {
+    "url": ENV_URL,
+    "token": ENV_TOKEN,
+    "api_key": ENV_API_KEY,
+    "api_secret": ENV_API_SECRET,
+    "room": ENV_ROOM,
+    "robot": ENV_ROBOT,
+}
+_FLAG_BY_KEY = {key: "--" + key.replace("_", "-") for key in PROFILE_KEYS}
+
+# Precedence levels, highest wins.
+_FLAG, _ENV, _PROFILE, _UNSET = 3, 2, 1, 0
+
+
+@dataclass(frozen=True)
+class ConnectionFlags:
+    """The global connection options as given on the command line (None: not given)."""
+
+    sim: bool = False
+    url: str | None = None
+    room: str | None = None
+    token: str | None = None
+    api_key: str | None = None
+    api_secret: str | None = None
+    robot: str | None = None
+    profile: str | None = None
+    connect_timeout: float | None = None
+    discovery_timeout: float | None = None
+    rejoin_timeout: float | None = None
+    sim_settings: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class ConnectionOptions:
+    """Resolved connection settings: the simulator, or a LiveKit room and credentials.
+
+    `warnings` are notes for stderr (e.g. a world-readable profile file).
+    `sim_settings` are raw `KEY=VALUE` overrides of the simulator's SimConfig.
+    """
+
+    sim: bool = False
+    url: str | None = None
+    room: str | None = None
+    token: str | None = None
+    api_key: str | None = None
+    api_secret: str | None = None
+    robot: str | None = None
+    profile: str | None = None
+    connect_timeout: float = DEFAULT_CONNECT_TIMEOUT_S
+    discovery_timeout: float = DEFAULT_DISCOVERY_TIMEOUT_S
+    rejoin_timeout: float = DEFAULT_REJOIN_TIMEOUT_S
+    sim_settings: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = field(default=(), compare=False)
+
+    @property
+    def target(self) -> str:
+        """Where these options lead, for messages."""
+        if self.sim:
+            return "the built-in simulated robot"
+        room = f"room {self.room} at " if self.room else ""
+        return f"{room}{self.url}"
+
+
+@dataclass(frozen=True)
+class ProfileFile:
+    """A parsed `profiles.toml`: its path, permission bits, profiles and default name."""
+
+    path: Path
+    mode: int
+    profiles: Mapping[str, Mapping[str, str | float]]
+    default: str | None = None
+
+    @property
+    def holds_secret(self) -> bool:
+        """True when any profile carries an API secret or a token."""
+        return any(profile.get(key) for profile in self.profiles.values() for key in SECRET_KEYS)
+
+
+def profile_path(env: Mapping[str, str]) -> Path:
+    """`$ASIMOV_CONFIG_DIR/profiles.toml`, else the user config dir's (e.g. ~/.config/asimov)."""
+    directory = env.get(ENV_CONFIG_DIR)
+    if not directory:
+        import platformdirs
+
+        directory = platformdirs.user_config_dir("asimov")
+    return Path(directory) / PROFILE_FILE_NAME
+
+
+def load_profile_file(path: Path) -> ProfileFile | None:
+    """Read and check the shape of a profile file; None when it does not exist."""
+    try:
+        raw = path.read_bytes()
+        mode = stat.S_IMODE(path.stat().st_mode)
+    except FileNotFoundError:
+        return None
+    except OSError as error:
+        raise UsageError(f"cannot read {path}: {error.strerror}") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise UsageError(f"{path} is not valid TOML: {error}") from None
+    return parse_profile_file(path, mode, data)
+
+
+def parse_profile_file(path: Path, mode: int, data: Mapping[str, object]) -> ProfileFile:
+    """Check a decoded profile file's shape; a UsageError names the first problem."""
+    unknown = sorted(set(data) - {"default", "profiles"})
+    if unknown:
+        raise UsageError(f"{path}: unknown top-level key {unknown[0]!r} (known: default, profiles)")
+    default = data.get("default")
+    if default is not None and not isinstance(default, str):
+        raise UsageError(f"{path}: 'default' must be a profile name (a string)")
+    tables = data.get("profiles", {})
+    if not isinstance(tables, dict):
+        raise UsageError(f"{path}: 'profiles' must be a table of [profiles.NAME] tables")
+    profiles: dict[str, dict[str, str | float]] = {}
+    for name, table in tables.items():
+        if not isinstance(table, dict):
+            raise UsageError(f"{path}: profiles.{name} must be a table")
+        profiles[name] = _parse_profile(path, name, table)
+    if default is not None and default not in profiles:
+        raise UsageError(f"{path}: default profile {default!r} is not defined")
+    return ProfileFile(path, mode, profiles, default)
+
+
+def _parse_profile(path: Path, name: str, table: dict[str, object]) -> dict[str, str | float]:
+    profile: dict[str, str | float] = {}
+    for key, value in table.items():
+        if key not in PROFILE_KEYS:
+            known = ", ".join(PROFILE_KEYS)
+            raise UsageError(f"{path}: profile {name!r} has unknown key {key!r} (known: {known})")
+        if key in _NUMBER_KEYS:
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise UsageError(f"{path}: profiles.{name}.{key} must be a number of seconds")
+            profile[key] = float(value)
+        elif isinstance(value, str):
+            profile[key] = value
+        else:
+            raise UsageError(f"{path}: profiles.{name}.{key} must be a string")
+    return profile
+
+
+def check_profile_permissions(profile_file: ProfileFile) -> str | None:
+    """Refuse a secret readable by other users; a warning line for any other loose file."""
+    if os.name == "nt" or not profile_file.mode & 0o077:
+        return None
+    path = profile_file.path
+    if profile_file.holds_secret:
+        raise UsageError(
+            f"{path} holds a secret but other users can read it; run: chmod 600 {path}"
+        )
+    return f"{path} is readable by other users (mode {profile_file.mode:o}); consider chmod 600"
+
+
+def resolve_connection(
+    flags: ConnectionFlags,
+    env: Mapping[str, str],
+    profile_file: ProfileFile | None,
+    *,
+    validate: bool = True,
+) -> ConnectionOptions:
+    """Merge flags > environment > profile into ConnectionOptions (see the module docstring).
+
+    `--sim` ignores the environment and profiles (the file is not consulted) and
+    refuses the other connection flags. A token is used as given; otherwise one
+    is minted from the API key and secret, and a token from a lower level than
+    both of them (say a profile's token under LIVEKIT_API_KEY/SECRET) is dropped.
+    With `validate`, a UsageError says what is missing (see `validate_connection`).
+    """
+    if flags.sim:
+        options = _resolve_sim(flags)
+    else:
+        if flags.sim_settings:
+            raise UsageError("--sim-set only applies with --sim")
+        options = _resolve_livekit(flags, env, profile_file)
+    if validate:
+        validate_connection(options)
+    return options
+
+
+def _resolve_sim(flags: ConnectionFlags) -> ConnectionOptions:
+    given = [_FLAG_BY_KEY[key] for key in _TEXT_KEYS if getattr(flags, key) is not None]
+    if flags.profile is not None:
+        given.append("--profile")
+    if given:
+        raise UsageError(
+            f"--sim talks to the built-in simulator; it cannot be used with {given[0]}"
+        )
+    return ConnectionOptions(
+        sim=True,
+        connect_timeout=_or(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
+        discovery_timeout=_or(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
+        rejoin_timeout=_or(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
+        sim_settings=flags.sim_settings,
+    )
+
+
+def _resolve_livekit(
+    flags: ConnectionFlags, env: Mapping[str, str], profile_file: ProfileFile | None
+) -> ConnectionOptions:
+    warnings: list[str] = []
+    profile_name = flags.profile or env.get(ENV_PROFILE) or None
+    if profile_file is not None:
+        warning = check_profile_permissions(profile_file)
+        if warning:
+            warnings.append(warning)
+        profile_name = profile_name or profile_file.default
+    profile = _select_profile(profile_name, profile_file)
+
+    def pick(key: str) -> tuple[str | None, int]:
+        value = getattr(flags, key)
+        if value:
+            return value, _FLAG
+        value = env.get(_ENV_BY_KEY[key])
+        if value:
+            return value, _ENV
+        value = profile.get(key)
+        if value:
+            return str(value), _PROFILE
+        return None, _UNSET
+
+    picked = {key: pick(key) for key in _TEXT_KEYS}
+    token, token_level = picked["token"]
+    key_level = min(picked["api_key"][1], picked["api_secret"][1])
+    if token is not None and token_level < key_level:
+        token = None
+
+    def seconds(key: str, default: float) -> float:
+        value = getattr(flags, key)
+        if value is not None:
+            return float(value)
+        return float(profile.get(key, default))
+
+    return ConnectionOptions(
+        sim=False,
+        url=picked["url"][0],
+        room=picked["room"][0],
+        token=token,
+        api_key=picked["api_key"][0],
+        api_secret=picked["api_secret"][0],
+        robot=picked["robot"][0],
+        profile=profile_name,
+        connect_timeout=seconds("connect_timeout", DEFAULT_CONNECT_TIMEOUT_S),
+        discovery_timeout=seconds("discovery_timeout", DEFAULT_DISCOVERY_TIMEOUT_S),
+        rejoin_timeout=seconds("rejoin_timeout", DEFAULT_REJOIN_TIMEOUT_S),
+        warnings=tuple(warnings),
+    )
+
+
+def _select_profile(
+    name: str | None, profile_file: ProfileFile | None
+) -> Mapping[str, str | float]:
+    if name is None:
+        return {}
+    if profile_file is None:
+        raise UsageError(f"profile {name!r} not found: there is no profile file")
+    if name not in profile_file.profiles:
+        known = ", ".join(sorted(profile_file.profiles)) or "none"
+        raise UsageError(f"profile {name!r} is not in {profile_file.path} (known: {known})")
+    return profile_file.profiles[name]
+
+
+def validate_connection(options: ConnectionOptions) -> None:
+    """Raise a UsageError when `options` cannot reach a robot; nothing is sent before this."""
+    for name, value in (
+        ("--connect-timeout", options.connect_timeout),
+        ("--discovery-timeout", options.discovery_timeout),
+        ("--rejoin-timeout", options.rejoin_timeout),
+    ):
+        if not value > 0:
+            raise UsageError(f"{name} must be a positive number of seconds, got {value:g}")
+    if options.sim:
+        return
+    if not options.url:
+        raise UsageError("no robot to talk to: pass --sim, or --url/LIVEKIT_URL (or a --profile)")
+    scheme = options.url.split("://", 1)[0].lower() if "://" in options.url else ""
+    if scheme not in ("ws", "wss", "http", "https"):
+        raise UsageError(
+            f"--url must start with ws://, wss://, http:// or https://, got {options.url!r}"
+        )
+    if options.token:
+        return
+    if options.api_key and not options.api_secret:
+        raise UsageError("--api-key needs --api-secret (LIVEKIT_API_SECRET) to mint a token")
+    if options.api_secret and not options.api_key:
+        raise UsageError("--api-secret needs --api-key (LIVEKIT_API_KEY) to mint a token")
+    if not options.api_key:
+        raise UsageError(
+            f"no credentials for {options.url}: pass --token (LIVEKIT_TOKEN), "
+            "or --api-key and --api-secret (LIVEKIT_API_KEY, LIVEKIT_API_SECRET) with --room"
+        )
+    if not options.room:
+        raise UsageError("minting a token needs a room: pass --room (ASIMOV_ROOM)")
+
+
+def _or(value: float | None, default: float) -> float:
+    return default if value is None else float(value)

@@ -1,0 +1,1 @@
+complete --command asimov --no-files --arguments "(env _ASIMOV_COMPLETE=complete_fish _TYPER_COMPLETE_FISH_ACTION=get-args _TYPER_COMPLETE_ARGS=(commandline -cp) asimov)" --condition "env _ASIMOV_COMPLETE=complete_fish _TYPER_COMPLETE_FISH_ACTION=is-args _TYPER_COMPLETE_ARGS=(commandline -cp) asimov"

@@ -1,0 +1,57 @@
+"""Run `asimov` in-process with Typer's runner, in an environment of the test's own."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import pytest
+from cli_helpers import Run
+from typer.testing import CliRunner, Result
+
+from asimov_cli.commands.app import app
+
+# Anything the user's shell may set that would change what the CLI does.
+_USER_ENV = (
+    "LIVEKIT_URL",
+    "LIVEKIT_TOKEN",
+    "LIVEKIT_API_KEY",
+    "LIVEKIT_API_SECRET",
+    "ASIMOV_ROOM",
+    "ASIMOV_ROBOT",
+    "ASIMOV_PROFILE",
+    "NO_COLOR",
+    "FORCE_COLOR",
+)
+
+
+@pytest.fixture(autouse=True)
+def clean_env(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
+    """No user settings leak in; profiles come from a fresh config dir (returned)."""
+    for name in _USER_ENV:
+        monkeypatch.delenv(name, raising=False)
+    config_dir = tmp_path / "config"
+    config_dir.mkdir()
+    monkeypatch.setenv("ASIMOV_CONFIG_DIR", str(config_dir))
+    return config_dir
+
+
+@pytest.fixture(autouse=True)
+def restore_logging() -> Iterator[None]:
+    """The app configures logging for the process; give the next test the config it had."""
+    root = logging.getLogger()
+    saved = (root.handlers[:], root.level, logging.getLogger("livekit").level)
+    yield
+    root.handlers[:], root.level = saved[0], saved[1]
+    logging.getLogger("livekit").setLevel(saved[2])
+
+
+@pytest.fixture
+def run() -> Run:
+    """`run("--sim", "tail", ...)` -> the runner's Result (stdout and stderr apart)."""
+
+    def invoke(*args: str, env: Mapping[str, str] | None = None) -> Result:
+        return CliRunner().invoke(app, list(args), env=dict(env or {}), catch_exceptions=False)
+
+    return invoke
