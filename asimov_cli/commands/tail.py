@@ -7,29 +7,27 @@ names, plus `received_us` (when this machine received it, µs since the epoch).
 
 from __future__ import annotations
 
-import asyncio
-import contextlib
 import json
-from collections.abc import AsyncGenerator, AsyncIterator, Callable, Sequence
+from collections.abc import Callable, Sequence
 from enum import StrEnum
-from typing import Annotated, TypeVar, cast
+from typing import Annotated, TypeVar
 
 import typer
 from rich.text import Text
 
 from asimov_cli.commands.connection import open_session
+from asimov_cli.commands.follow import Gaps, Undecodable, follow
 from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import (
     run_async,
     stdout_console,
     user_errors,
-    warn,
     write_line,
 )
 from asimov_cli.commands.tail_view import TelemetryView, event_line
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.model.state import EventFrame, TelemetryFrame
-from asimov_cli.session.errors import LinkError, NotReached, UsageError
+from asimov_cli.session.errors import UsageError
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 T = TypeVar("T")
@@ -181,8 +179,9 @@ async def _follow_telemetry(
 ) -> None:
     async with open_session(options) as session:
         stream = session.telemetry()
-        gaps = _Gaps(session.lost_after, gap_timeout)
-        await _follow(stream, emit, limit, timeout, gaps, "telemetry")
+        gaps = Gaps(session.lost_after, gap_timeout)
+        notice = Undecodable(session.telemetry_stats, "telemetry")
+        await follow(stream, emit, limit, timeout, gaps, "telemetry", notice)
 
 
 async def _follow_events(
@@ -196,71 +195,8 @@ async def _follow_events(
         return kinds is None or event.kind in kinds
 
     async with open_session(options) as session:
-        await _follow(session.events(), emit, limit, timeout, None, "events", keep)
-
-
-async def _follow(
-    stream: AsyncIterator[T],
-    emit: Callable[[T], None],
-    limit: int | None,
-    first_timeout: float,
-    gaps: _Gaps | None,
-    what: str,
-    keep: Callable[[T], bool] = lambda item: True,
-) -> None:
-    """Emit kept items until `limit`; NotReached if none arrives in time, LinkError on a gap."""
-    shown = received = 0
-    async with contextlib.aclosing(cast(AsyncGenerator[T, None], stream)) as items:
-        while limit is None or shown < limit:
-            try:
-                if received == 0 or gaps is None:
-                    async with asyncio.timeout(first_timeout if received == 0 else None):
-                        item = await anext(items)
-                else:
-                    item = await gaps.next(items, what)
-            except TimeoutError:
-                if received == 0:
-                    raise NotReached(f"no {what} within {first_timeout:g} s") from None
-                raise
-            except StopAsyncIteration:
-                raise LinkError(f"the link closed while following {what}") from None
-            received += 1
-            if keep(item):
-                emit(item)
-                shown += 1
-
-
-class _Gaps:
-    """Waits out a silent stream: a warning after `warn_after`, an error after `give_up_after`."""
-
-    def __init__(self, warn_after: float, give_up_after: float) -> None:
-        self.warn_after = min(warn_after, give_up_after)
-        self.give_up_after = give_up_after
-
-    async def next(self, items: AsyncGenerator[T, None], what: str) -> T:
-        # Wait on a task, never cancel the generator's own await: a cancelled
-        # async generator is finished for good, and the stream must go on.
-        loop = asyncio.get_running_loop()
-        started = loop.time()
-        pending = asyncio.ensure_future(anext(items))
-        try:
-            done, _ = await asyncio.wait({pending}, timeout=self.warn_after)
-            if not done:
-                warn(f"no {what} for {self.warn_after:g} s (link lost); waiting — Ctrl-C to stop")
-                rest = self.give_up_after - self.warn_after
-                done, _ = await asyncio.wait({pending}, timeout=rest)
-                if not done:
-                    raise LinkError(
-                        f"{what} stopped: nothing for {self.give_up_after:g} s (link lost)"
-                    )
-                if pending.exception() is None:
-                    warn(f"{what} resumed after {loop.time() - started:.1f} s")
-            return pending.result()
-        finally:
-            if not pending.done():
-                # The generator must be idle before anyone closes it.
-                pending.cancel()
-                await asyncio.wait({pending})
+        notice = Undecodable(session.event_stats, "event")
+        await follow(session.events(), emit, limit, timeout, None, "events", notice, keep)
 
 
 # ----------------------------------------------------------------- output

@@ -48,6 +48,7 @@ class SimConfig:
         velocity moves it at once; `armed=False` starts the arming hold from zero.
     telemetry_hz: frames per real second published by `SimRunner`.
     drop_fraction: share of telemetry frames lost on the way (seeded).
+    corrupt_fraction: share of telemetry frames sent truncated (undecodable; seeded).
     stale_fw_ms: firmware data is this much older when forwarded (`fw_age_ms` and a
         lagging `fw_timestamp_us`).
     stop_telemetry_after_s: `SimRunner` stops publishing telemetry after this many
@@ -69,6 +70,7 @@ class SimConfig:
     armed: bool = True
     telemetry_hz: float = 10.0
     drop_fraction: float = 0.0
+    corrupt_fraction: float = 0.0
     stale_fw_ms: int = 0
     stop_telemetry_after_s: float | None = None
     controller_timeout_s: float = 5.0
@@ -86,6 +88,8 @@ class SimConfig:
             raise ValueError(f"telemetry_hz must be positive, got {self.telemetry_hz}")
         if not 0.0 <= self.drop_fraction <= 1.0:
             raise ValueError(f"drop_fraction must be within 0..1, got {self.drop_fraction}")
+        if not 0.0 <= self.corrupt_fraction <= 1.0:
+            raise ValueError(f"corrupt_fraction must be within 0..1, got {self.corrupt_fraction}")
         if self.stale_fw_ms < 0:
             raise ValueError(f"stale_fw_ms must not be negative, got {self.stale_fw_ms}")
         self.start_mode = RobotMode(self.start_mode)  # accepts "DAMP" as well as the enum

@@ -82,6 +82,7 @@ class SimRobot(ModeMachine):
         self.events = EdgeEvents(self.config, random.Random(f"{seed}:events"), clock_us)
         self.telemetry = TelemetryBuilder(self, random.Random(f"{seed}:noise"))
         self._drop_rng = random.Random(f"{seed}:drop")
+        self._corrupt_rng = random.Random(f"{seed}:corrupt")
         self._mode = start
         self._ramp_elapsed: float | None = None
         self._upright_s = ARM_HOLD_S if self.config.armed else 0.0
@@ -196,6 +197,9 @@ class SimRobot(ModeMachine):
         payload = self.make_telemetry().SerializeToString()
         if self._drop_rng.random() < self.config.drop_fraction:
             return None
+        if self._corrupt_rng.random() < self.config.corrupt_fraction:
+            # Cut inside the packed joint arrays: a truncated frame no parser accepts.
+            return payload[: len(payload) // 2]
         return payload
 
     def fall_alert(self) -> pb.FirmwareAlert | None:

@@ -179,3 +179,23 @@ def test_bad_sim_settings_are_one_line(run: Run, settings: tuple[str, ...], mess
     assert result.exit_code == 2
     assert result.stderr.startswith(f"asimov: error: {message}")
     assert result.stderr.count("\n") == 1
+
+
+def test_undecodable_frames_are_skipped_and_reported(run: Run) -> None:
+    result = run(
+        *FAST, "--sim-set", "corrupt_fraction=0.5", "tail", "telemetry", "--json", "--count", "20"
+    )
+    assert result.exit_code == 0, result.stderr
+    assert len(ndjson(result.stdout)) == 20
+    warning = result.stderr.splitlines()[-1]
+    assert warning.startswith("asimov: warning: skipped ")
+    assert "undecodable telemetry payload(s) (last: malformed EdgeTelemetry" in warning
+
+
+def test_only_undecodable_frames_is_no_telemetry_and_says_why(run: Run) -> None:
+    result = run(*FAST, "--sim-set", "corrupt_fraction=1", "tail", "telemetry", "--timeout", "1")
+    assert result.exit_code == 3
+    assert result.stdout == ""
+    error = result.stderr.splitlines()[-1]
+    assert error.startswith("asimov: error: no telemetry within 1 s; ")
+    assert "could not be decoded" in error

@@ -94,6 +94,15 @@ def test_drop_fraction_is_roughly_honoured_and_keeps_the_gap_visible() -> None:
     assert all(p is not None for p in (SimRobot(SimConfig()).telemetry_frame() for _ in range(50)))
 
 
+def test_corrupt_fraction_sends_frames_no_decoder_accepts() -> None:
+    sim = SimRobot(SimConfig(seed=5, corrupt_fraction=0.3))
+    stats = codec.DecodeStats()
+    decoded = [codec.decode_telemetry(sim.telemetry_frame() or b"", stats) for _ in range(1000)]
+    assert 0.25 < stats.malformed / 1000 < 0.35
+    assert stats.ok == sum(1 for d in decoded if d is not None)
+    assert all(len(d.joint_pos) == 25 for d in decoded if d is not None)
+
+
 def test_every_command_is_recorded_byte_exact_and_garbage_is_counted() -> None:
     sim = SimRobot(SimConfig(), clock_us=fixed_clock)
     encoder = codec.CommandEncoder(fixed_clock)
