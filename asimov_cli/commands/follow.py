@@ -34,47 +34,28 @@ async def follow(
 
     Payloads the session could not decode are counted there and reported here, on stderr.
     """
-    watcher = asyncio.create_task(notice.watch())
-    try:
-        await _emit_items(stream, emit, limit, first_timeout, gaps, what, keep, notice)
-    finally:
-        watcher.cancel()
-        with contextlib.suppress(asyncio.CancelledError):
-            await watcher
-        notice.report()
-
-
-async def _emit_items(
-    stream: AsyncIterator[T],
-    emit: Callable[[T], None],
-    limit: int | None,
-    first_timeout: float,
-    gaps: Gaps | None,
-    what: str,
-    keep: Callable[[T], bool],
-    notice: Undecodable,
-) -> None:
-    shown = received = 0
-    async with contextlib.aclosing(cast(AsyncGenerator[T, None], stream)) as items:
-        while limit is None or shown < limit:
-            try:
-                if received == 0 or gaps is None:
-                    async with asyncio.timeout(first_timeout if received == 0 else None):
-                        item = await anext(items)
-                else:
-                    item = await gaps.next(items, what)
-            except TimeoutError:
-                if received == 0:
-                    raise NotReached(
-                        f"no {what} within {first_timeout:g} s{notice.detail()}"
-                    ) from None
-                raise
-            except StopAsyncIteration:
-                raise LinkError(f"the link closed while following {what}") from None
-            received += 1
-            if keep(item):
-                emit(item)
-                shown += 1
+    async with notice.watching():
+        shown = received = 0
+        async with contextlib.aclosing(cast(AsyncGenerator[T, None], stream)) as items:
+            while limit is None or shown < limit:
+                try:
+                    if received == 0 or gaps is None:
+                        async with asyncio.timeout(first_timeout if received == 0 else None):
+                            item = await anext(items)
+                    else:
+                        item = await gaps.next(items, what)
+                except TimeoutError:
+                    if received == 0:
+                        raise NotReached(
+                            f"no {what} within {first_timeout:g} s{notice.detail()}"
+                        ) from None
+                    raise
+                except StopAsyncIteration:
+                    raise LinkError(f"the link closed while following {what}") from None
+                received += 1
+                if keep(item):
+                    emit(item)
+                    shown += 1
 
 
 class Undecodable:
@@ -85,9 +66,22 @@ class Undecodable:
         self.what = what
         self.reported = 0
 
-    async def watch(self) -> None:
-        while True:
-            await asyncio.sleep(5.0)
+    @contextlib.asynccontextmanager
+    async def watching(self) -> AsyncIterator[None]:
+        """Report every 5 s while the block runs, and once more at its end."""
+
+        async def watch() -> None:
+            while True:
+                await asyncio.sleep(5.0)
+                self.report()
+
+        watcher = asyncio.create_task(watch())
+        try:
+            yield
+        finally:
+            watcher.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await watcher
             self.report()
 
     def report(self) -> None:
