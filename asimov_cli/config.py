@@ -31,6 +31,8 @@ from asimov_cli.session.errors import UsageError
 DEFAULT_CONNECT_TIMEOUT_S = 10.0
 DEFAULT_DISCOVERY_TIMEOUT_S = 10.0
 DEFAULT_REJOIN_TIMEOUT_S = 10.0
+MIN_TIMEOUT_S = 0.1
+MAX_TIMEOUT_S = 86_400.0
 PROFILE_FILE_NAME = "profiles.toml"
 
 ENV_URL = "LIVEKIT_URL"
@@ -315,8 +317,12 @@ def validate_connection(options: ConnectionOptions) -> None:
         ("--discovery-timeout", options.discovery_timeout),
         ("--rejoin-timeout", options.rejoin_timeout),
     ):
-        if not value > 0:
-            raise UsageError(f"{name} must be a positive number of seconds, got {value:g}")
+        # `not ... <= value <= ...` also refuses NaN; infinity would wait forever.
+        if not MIN_TIMEOUT_S <= value <= MAX_TIMEOUT_S:
+            raise UsageError(
+                f"{name} must be a positive number of seconds "
+                f"({MIN_TIMEOUT_S:g} to {MAX_TIMEOUT_S:g}), got {value:g}"
+            )
     if options.sim:
         return
     if not options.url:

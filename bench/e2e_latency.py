@@ -1,6 +1,6 @@
 """End-to-end latency over a real livekit-server: asimov-cli's transport against the bare SDK.
 
-    sudo /tmp/venv/bin/python bench/e2e_latency.py [--samples 500]
+    sudo .venv/bin/python bench/e2e_latency.py [--samples 500]   # after ./scripts/test made .venv
 
 Starts a server in a private network namespace (tests/e2e/harness.py), joins
 it, and times two paths, one message in flight at a time:

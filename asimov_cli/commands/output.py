@@ -23,7 +23,9 @@ from typing import Any, TypeVar
 import typer
 from rich.console import Console
 
-from asimov_cli.session.errors import AsimovError
+from asimov_cli.model.joints import JointLimitError
+from asimov_cli.session.errors import AsimovError, UsageError
+from asimov_cli.wire.codec import CommandError
 
 T = TypeVar("T")
 
@@ -112,6 +114,10 @@ def user_errors() -> Iterator[None]:
     except AsimovError as error:
         error_line(str(error))
         raise typer.Exit(error.exit_code) from None
+    except (CommandError, JointLimitError) as error:
+        # A command the checks refused: bad input, and nothing was sent.
+        error_line(str(error))
+        raise typer.Exit(UsageError.exit_code) from None
     except KeyboardInterrupt:
         raise typer.Exit(EXIT_INTERRUPTED) from None
     except BrokenPipeError:

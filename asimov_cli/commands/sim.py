@@ -16,9 +16,9 @@ from __future__ import annotations
 import asyncio
 import json
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Annotated
+from typing import IO, TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -26,7 +26,8 @@ from asimov_cli.commands import options
 from asimov_cli.commands.connection import sim_config
 from asimov_cli.commands.output import run_async, user_errors
 from asimov_cli.config import ConnectionFlags, ConnectionOptions, validate_connection
-from asimov_cli.session.errors import UsageError
+from asimov_cli.model.modes import parse_mode
+from asimov_cli.session.errors import LinkError, UsageError
 
 if TYPE_CHECKING:
     from asimov_cli.sim import ReceivedCommand, SimConfig
@@ -120,6 +121,10 @@ def sim(
         )
         resolved = options.build_connection_options(flags)
         validate_connection(resolved)
+        try:
+            parse_mode(start_mode)
+        except ValueError as error:
+            raise UsageError(f"--start-mode: {error}") from None
         explicit = (
             f"seed={seed}",
             f"time_scale={time_scale}",
@@ -149,8 +154,10 @@ async def _serve(
     robot = SimRobot(config)
     sink = _open_record(record)
     runner = SimRunner(robot, endpoint, on_received=_recorder(sink))
+    joined = False
     try:
         async with runner:
+            joined = True
             print(
                 f"asimov sim: robot {endpoint.identity} in room {endpoint.room_name} at {conn.url}"
                 f" (seed {config.seed}, {config.start_mode}, time scale {config.time_scale:g});"
@@ -158,19 +165,37 @@ async def _serve(
                 file=sys.stderr,
                 flush=True,
             )
-            if duration is None:
-                await asyncio.Event().wait()
-            else:
-                await asyncio.sleep(duration)
+            await _serve_until(duration, endpoint.lost.wait(), runner.wait_stopped())
+            if endpoint.lost.is_set():
+                raise LinkError(
+                    f"robot {endpoint.identity} was disconnected from room {endpoint.room_name} "
+                    f"({endpoint.lost_reason})"
+                )
+            if runner.failure is not None:
+                raise LinkError(f"the simulated robot stopped: {runner.failure}")
     finally:
         if sink is not None and sink is not sys.stdout:
             sink.close()
-        print(
-            f"asimov sim: left after {len(robot.commands)} commands, "
-            f"{runner.frames_pushed} frames sent, {runner.frames_refused} refused by the link",
-            file=sys.stderr,
-            flush=True,
-        )
+        if joined:
+            print(
+                f"asimov sim: left after {len(robot.commands)} commands, "
+                f"{runner.frames_pushed} frames sent, {runner.frames_refused} refused by the link",
+                file=sys.stderr,
+                flush=True,
+            )
+
+
+async def _serve_until(duration: float | None, *events: Coroutine[Any, Any, object]) -> None:
+    """Wait for the first of: `duration` seconds (None: forever), or any of `events`."""
+    waits = [asyncio.ensure_future(event) for event in events]
+    if duration is not None:
+        waits.append(asyncio.ensure_future(asyncio.sleep(duration)))
+    try:
+        await asyncio.wait(waits, return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        for wait in waits:
+            wait.cancel()
+        await asyncio.gather(*waits, return_exceptions=True)
 
 
 def _open_record(path: Path | None) -> IO[str] | None:

@@ -47,8 +47,9 @@ def stand(
 
 async def _stand(conn: ConnectionOptions, timeout: float, no_wait: bool, as_json: bool) -> None:
     async with open_session(conn) as robot:
-        # The robot must be there (and its state known) before anything is sent.
-        before = await robot.wait_for_telemetry(min(timeout, conn.discovery_timeout))
+        # The robot must be there (and its state known) before anything is sent;
+        # --timeout is only for the STAND confirmation.
+        before = await robot.wait_for_telemetry(conn.discovery_timeout)
         sent = await robot.send(codec.mode("STAND"))
         reached = None if no_wait else await robot.wait_for_mode(RobotMode.STAND, timeout)
     result = {

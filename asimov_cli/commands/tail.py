@@ -90,9 +90,10 @@ def telemetry(
             "--gap-timeout",
             min=0.001,
             metavar="S",
-            help="Seconds without a frame, after the first, before giving up (exit 1).",
+            help="Seconds without a frame, after the first, before giving up (exit 1). "
+            "A robot that left the room is given up on sooner: see --rejoin-timeout.",
         ),
-    ] = 10.0,
+    ] = 30.0,
 ) -> None:
     """Follow telemetry (10 Hz): sequence, mode, firmware age, hottest motor, tilt, alerts.
 

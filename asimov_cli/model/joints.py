@@ -2,7 +2,7 @@
 
 Leg limits are the maker's published ranges (facts §4). Arm, waist and neck
 limits are not published: they are `None` here, and users can supply their own
-table (`load_limits`) so that a target outside a limit they know is rejected.
+table (`merged_limits`) so that a target outside a limit they know is rejected.
 """
 
 from __future__ import annotations

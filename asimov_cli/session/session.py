@@ -16,10 +16,11 @@ import asyncio
 import contextlib
 import time
 from collections import deque
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Mapping
 from types import TracebackType
 from typing import Generic, TypeVar
 
+from asimov_cli.model.joints import DEFAULT_LIMITS, JointLimit, check_positions
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import (
     LOST_AFTER_S,
@@ -71,8 +72,10 @@ class RobotSession:
         lost_after: float = LOST_AFTER_S,
         monotonic: Callable[[], float] = time.monotonic,
         clock_us: Callable[[], int] = codec.now_us,
+        joint_limits: Mapping[str, JointLimit | None] | None = None,
     ) -> None:
         self.transport = transport
+        self.joint_limits = joint_limits if joint_limits is not None else DEFAULT_LIMITS
         self.stale_after = stale_after
         self.lost_after = lost_after
         self._monotonic = monotonic
@@ -88,6 +91,7 @@ class RobotSession:
         self._error: Exception | None = None
         self._state_changed = asyncio.Event()
         self._open = False
+        self._closed = False
 
     # ------------------------------------------------------------ lifecycle
     async def __aenter__(self) -> RobotSession:
@@ -105,6 +109,7 @@ class RobotSession:
 
     async def close(self) -> None:
         """Disconnect and end every reader's stream."""
+        self._closed = True
         if self._open:
             self._open = False
             try:
@@ -144,8 +149,17 @@ class RobotSession:
 
     # ------------------------------------------------------------- commands
     async def send(self, body: codec.CommandBody) -> pb.CloudCommand:
-        """Wrap `body` in the next CloudCommand envelope and send it reliably."""
+        """Check `body`, wrap it in the next CloudCommand envelope and send it reliably.
+
+        Nothing is sent for a body that fails the checks: codec.CommandError for
+        a value outside the wire's ranges, JointLimitError for a trajectory
+        target outside a known joint limit (the session's `joint_limits`).
+        """
         self._raise_if_lost()
+        codec.check_command(body)
+        if isinstance(body, pb.TrajectoryRequest) and body.HasField("full"):
+            for segment in body.full.segments:
+                check_positions(segment.positions, self.joint_limits)
         command = self._encoder.envelope(body)
         await self.transport.send_command(command.SerializeToString())
         self.sent.append(command)
@@ -195,6 +209,8 @@ class RobotSession:
     def _raise_if_lost(self) -> None:
         if self._error is not None:
             raise self._error
+        if self._closed:
+            raise LinkError("the session to the robot is closed")
 
     async def wait_for(
         self, predicate: Callable[[TelemetryFrame], bool], timeout: float, what: str

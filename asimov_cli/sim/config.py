@@ -82,16 +82,28 @@ class SimConfig:
     mic_active: bool = True
 
     def __post_init__(self) -> None:
-        if not self.time_scale > 0:
-            raise ValueError(f"time_scale must be positive, got {self.time_scale}")
-        if not self.telemetry_hz > 0:
-            raise ValueError(f"telemetry_hz must be positive, got {self.telemetry_hz}")
+        _within("time_scale", self.time_scale, 1e-3, 1e3)
+        _within("telemetry_hz", self.telemetry_hz, 0.1, 1000.0)
+        _within("controller_timeout_s", self.controller_timeout_s, 0.01, 1e6)
+        _within("velocity_timeout_s", self.velocity_timeout_s, 0.01, 1e6)
+        _within("diagnostics_every_s", self.diagnostics_every_s, 0.01, 1e6)
+        _within("ambient_c", self.ambient_c, -40.0, 60.0)
+        if self.error_every_s is not None:
+            _within("error_every_s", self.error_every_s, 0.01, 1e6)
+        if self.stop_telemetry_after_s is not None:
+            _within("stop_telemetry_after_s", self.stop_telemetry_after_s, 0.0, 1e6)
         if not 0.0 <= self.drop_fraction <= 1.0:
             raise ValueError(f"drop_fraction must be within 0..1, got {self.drop_fraction}")
         if not 0.0 <= self.corrupt_fraction <= 1.0:
             raise ValueError(f"corrupt_fraction must be within 0..1, got {self.corrupt_fraction}")
-        if self.stale_fw_ms < 0:
-            raise ValueError(f"stale_fw_ms must not be negative, got {self.stale_fw_ms}")
+        if not 0 <= self.stale_fw_ms <= 3_600_000:
+            raise ValueError(f"stale_fw_ms must be within 0..3600000, got {self.stale_fw_ms}")
         self.start_mode = RobotMode(self.start_mode)  # accepts "DAMP" as well as the enum
         if self.start_mode is RobotMode.UNKNOWN:
             raise ValueError("start_mode must be DAMP, STAND or MOVE")
+
+
+def _within(name: str, value: float, low: float, high: float) -> None:
+    # `not low <= value` also refuses NaN.
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be within {low:g}..{high:g}, got {value}")

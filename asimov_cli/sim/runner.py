@@ -10,7 +10,6 @@ controller event goes out at once, not at the next tick).
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import logging
 from collections.abc import Callable
 from types import TracebackType
@@ -51,6 +50,7 @@ class SimRunner:
         self._wake = asyncio.Event()
         self._started_at: float | None = None
         self._stopped = asyncio.Event()
+        self.failure: BaseException | None = None
 
     # ------------------------------------------------------------ lifecycle
     async def start(self) -> None:
@@ -64,17 +64,28 @@ class SimRunner:
             asyncio.create_task(self._tick_loop(), name="sim-telemetry"),
             asyncio.create_task(self._event_loop(), name="sim-events"),
         ]
+        for task in self._tasks:
+            task.add_done_callback(self._task_ended)
+
+    def _task_ended(self, task: asyncio.Task[None]) -> None:
+        # A crashed loop must not leave a robot that silently stopped talking.
+        if task.cancelled() or task.exception() is None:
+            return
+        self.failure = task.exception()
+        log.error("the simulated robot stopped: %s: %s", type(self.failure).__name__, self.failure)
+        self._stopped.set()
 
     async def stop(self) -> None:
         """Cancel the tasks, wait for them to end, and close the endpoint."""
         tasks, self._tasks = self._tasks, []
         for task in tasks:
             task.cancel()
-        for task in tasks:
-            with contextlib.suppress(asyncio.CancelledError):
-                await task
-        self._stopped.set()
-        await self.endpoint.close()
+        try:
+            # A crash was logged by _task_ended; stopping must still close the link.
+            await asyncio.gather(*tasks, return_exceptions=True)
+        finally:
+            self._stopped.set()
+            await self.endpoint.close()
 
     async def run(self) -> None:
         """Start and serve until cancelled or stopped, then stop cleanly."""
@@ -83,6 +94,10 @@ class SimRunner:
             await self._stopped.wait()
         finally:
             await self.stop()
+
+    async def wait_stopped(self) -> None:
+        """Return once the runner stopped, or one of its loops crashed (see `failure`)."""
+        await self._stopped.wait()
 
     async def __aenter__(self) -> SimRunner:
         await self.start()

@@ -126,6 +126,8 @@ class LiveKitTransport(Transport):
             raise RobotNotFound(
                 f"{what} within {self.discovery_timeout:g} s; participants seen: {seen}"
             ) from None
+        if self._lost is not None:  # the server dropped us while we looked
+            raise self._lost
 
     async def close(self) -> None:
         self._closing = True
@@ -222,6 +224,7 @@ class LiveKitTransport(Transport):
         self._lost = LinkError(
             f"disconnected from the LiveKit server at {self.url} ({disconnect_reason(reason)})"
         )
+        self._found.set()  # wakes a discovery still under way, which raises _lost
         self._sink.on_link_lost(self._lost)
 
     # ------------------------------------------------------------- internals

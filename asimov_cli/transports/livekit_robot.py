@@ -22,6 +22,7 @@ from asimov_cli.transports.livekit_connect import (
     SYSTEM_TOPIC,
     TELEMETRY_TRACK,
     connect_room,
+    disconnect_reason,
     leave_room,
 )
 from asimov_cli.transports.livekit_token import check_token
@@ -45,6 +46,9 @@ class LiveKitRobotEndpoint(RobotEndpoint):
         self.pushed = 0
         self.dropped = 0
         self.last_push_error = ""
+        self.lost = asyncio.Event()
+        self.lost_reason = ""
+        self._closing = False
 
     @property
     def identity(self) -> str:
@@ -57,6 +61,7 @@ class LiveKitRobotEndpoint(RobotEndpoint):
         room = rtc.Room()
         self._room = room
         room.on("data_received", self._on_data_received)
+        room.on("disconnected", self._on_disconnected)
         try:
             await connect_room(room, self.url, self._token, self.connect_timeout)
             await self._publish_track()
@@ -141,7 +146,16 @@ class LiveKitRobotEndpoint(RobotEndpoint):
         if packet.topic == COMMANDS_TOPIC and self._on_command is not None:
             self._on_command(packet.data, now_us())
 
+    def _on_disconnected(self, reason: int) -> None:
+        # The SDK gave up on the room (or the server removed us, e.g. another
+        # robot joined with the same identity): whoever runs the robot must know.
+        if self._closing:
+            return
+        self.lost_reason = disconnect_reason(reason)
+        self.lost.set()
+
     async def close(self) -> None:
+        self._closing = True
         self._on_command = None
         self._track = None
         task, self._republish = self._republish, None

@@ -131,6 +131,35 @@ def stored_trajectory(trajectory_id: str, upper_only: bool = False) -> pb.Trajec
     return pb.TrajectoryRequest(id=trajectory_id, upper_only=upper_only)
 
 
+def check_command(body: CommandBody) -> None:
+    """Re-check a command body however it was built; CommandError names the first problem.
+
+    The builders above validate as they build, but a body can also be made
+    directly from the generated classes. Everything sent goes through here.
+    """
+    if isinstance(body, pb.VelocityCommand):
+        velocity(body.vx, body.vy, body.vyaw)
+    elif isinstance(body, pb.ModeCommand):
+        if body.mode not in (pb.MODE_STAND, pb.MODE_DAMP):
+            raise CommandError(f"mode must be MODE_STAND or MODE_DAMP, got {body.mode}")
+    elif isinstance(body, pb.TrajectoryRequest):
+        source = body.WhichOneof("source")
+        if source == "id":
+            stored_trajectory(body.id)
+        elif source == "full":
+            if not body.full.segments:
+                raise CommandError("a trajectory needs at least one segment")
+            for i, seg in enumerate(body.full.segments):
+                try:
+                    joint_segment(seg.positions, seg.kp, seg.kd, seg.duration)
+                except CommandError as error:
+                    raise CommandError(f"segment {i}: {error}") from None
+        else:
+            raise CommandError("a trajectory needs a stored id or a full trajectory")
+    else:
+        raise CommandError(f"not a command body: {type(body).__name__}")
+
+
 def now_us() -> int:
     """Wall-clock time in microseconds since the epoch."""
     return time.time_ns() // 1000

@@ -170,7 +170,9 @@ def test_unknown_event_kind_is_a_usage_error(run: Run) -> None:
     [
         (("bogus=1",), "--sim-set wants KEY=VALUE with KEY one of: seed, "),
         (("time_scale=fast",), "--sim-set time_scale: cannot read 'fast' as float"),
-        (("time_scale=0",), "--sim-set: time_scale must be positive"),
+        (("time_scale=0",), "--sim-set: time_scale must be within 0.001..1000, got 0.0"),
+        (("telemetry_hz=inf",), "--sim-set: telemetry_hz must be within 0.1..1000, got inf"),
+        (("stale_fw_ms=5000000000",), "--sim-set: stale_fw_ms must be within 0..3600000"),
     ],
 )
 def test_bad_sim_settings_are_one_line(run: Run, settings: tuple[str, ...], message: str) -> None:

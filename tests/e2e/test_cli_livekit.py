@@ -194,7 +194,7 @@ def test_tail_resumes_by_itself_when_the_robot_restarts(env: dict[str, str]) -> 
 def test_robot_leaving_ends_tail_with_a_clear_error(env: dict[str, str]) -> None:
     with robot(env) as sim:
         tail = subprocess.Popen(
-            asimov("--rejoin-timeout", "1.5", "tail", "telemetry", "--json"),
+            asimov("tail", "telemetry", "--json"),  # the default timeouts
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
@@ -211,7 +211,7 @@ def test_robot_leaving_ends_tail_with_a_clear_error(env: dict[str, str]) -> None
     assert tail.returncode == 1
     assert err.splitlines()[-1] == (
         f"asimov: error: robot asimov-sim left room {env['ASIMOV_ROOM']} "
-        "and did not return within 1.5 s"
+        "and did not return within 10 s"
     )
     assert "Traceback" not in err
 
@@ -245,3 +245,17 @@ def test_a_server_that_is_down_is_unreachable_within_the_timeout(
         f"asimov: error: cannot reach LiveKit server at {livekit.dead_url}"
     )
     assert len(result.stderr.splitlines()) == 1, result.stderr
+
+
+def test_a_robot_removed_from_the_room_says_so_and_exits_1(env: dict[str, str]) -> None:
+    with robot(env) as first:
+        # A second robot with the same identity makes the server remove the first.
+        with robot(env, "--seed", "2"):
+            first.process.wait(BOUND_S)
+        code = first.leave()
+    assert code == 1
+    errors = [line for line in first.stderr if line.startswith("asimov: error: ")]
+    assert errors == [
+        f"asimov: error: robot asimov-sim was disconnected from room {env['ASIMOV_ROOM']} "
+        "(DUPLICATE_IDENTITY)\n"
+    ]

@@ -125,7 +125,9 @@ async def test_commands_arrive_byte_exact(livekit: harness.LiveKitServer, room_n
         RobotSession(transport(livekit, room_name)) as session,
     ):
         walk = await session.send(codec.velocity(vx=0.3, vy=-0.1, vyaw=0.25))
-        pose = codec.joint_segment([0.01 * i for i in range(25)], kp=[40.0] * 25, kd=[1.0] * 25)
+        # Legs at zero (inside every published leg limit), arms moving.
+        positions = [0.0] * 12 + [0.01 * i for i in range(13)]
+        pose = codec.joint_segment(positions, kp=[40.0] * 25, kd=[1.0] * 25)
         arms = await session.send(codec.full_trajectory([pose, pose], upper_only=True))
         damp = await session.send(codec.mode("DAMP"))
         await until(lambda: command_for(runner, damp.sequence) is not None, "the DAMP command")

@@ -168,6 +168,9 @@ def test_sim_settings_need_sim() -> None:
             ConnectionOptions(sim=True, discovery_timeout=-1),
             "--discovery-timeout must be a positive",
         ),
+        (ConnectionOptions(sim=True, rejoin_timeout=float("inf")), "--rejoin-timeout must be"),
+        (ConnectionOptions(sim=True, connect_timeout=float("nan")), "--connect-timeout must be"),
+        (ConnectionOptions(sim=True, connect_timeout=1e-9), r"\(0\.1 to 86400\), got 1e-09"),
     ],
 )
 def test_validation_says_what_is_missing(options: ConnectionOptions, message: str) -> None:

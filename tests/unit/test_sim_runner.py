@@ -100,3 +100,23 @@ async def test_run_serves_until_cancelled_then_closes() -> None:
         await task
     assert link.on_command is None
     assert all(f.fw_mode == pb.FW_MODE_DAMP for f in sink.frames)
+
+
+class BrokenRobot(SimRobot):
+    """A robot whose physics fails on the first tick, as a bad setting once made it."""
+
+    def step(self, dt_s: float) -> None:
+        raise OverflowError("cannot convert float infinity to integer")
+
+
+async def test_a_crashed_loop_stops_the_runner_and_still_closes_the_link(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    link = InProcessLink()
+    runner = SimRunner(BrokenRobot(SimConfig(telemetry_hz=100.0)), link.robot)
+    await runner.start()
+    await asyncio.wait_for(runner.wait_stopped(), TIMEOUT)
+    assert isinstance(runner.failure, OverflowError)
+    assert "the simulated robot stopped: OverflowError" in caplog.text
+    await runner.stop()  # does not raise the crash again
+    assert link.on_command is None  # the endpoint was closed
