@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import stat
 import tomllib
+import urllib.parse
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -332,6 +333,13 @@ def validate_connection(options: ConnectionOptions) -> None:
         raise UsageError(
             f"--url must start with ws://, wss://, http:// or https://, got {options.url!r}"
         )
+    try:
+        parts = urllib.parse.urlsplit(options.url)
+        host, _port = parts.hostname, parts.port  # .port raises for a bad port
+    except ValueError as error:
+        raise UsageError(f"--url {options.url!r} is not a valid URL: {error}") from None
+    if not host:
+        raise UsageError(f"--url {options.url!r} names no host")
     if options.token:
         return
     if options.api_key and not options.api_secret:

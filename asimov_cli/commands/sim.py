@@ -110,6 +110,10 @@ def sim(
         parent = ctx.parent.params if ctx.parent is not None else {}
         if parent.get("sim"):
             raise UsageError("`asimov sim` joins a LiveKit room; --sim is for the in-process robot")
+        if parent.get("sim_set"):
+            raise UsageError("--sim-set is for --sim; give `asimov sim` its settings with --set")
+        if parent.get("robot"):
+            raise UsageError("--robot names the robot to talk to; `asimov sim` takes --identity")
         flags = ConnectionFlags(
             url=url or parent.get("url"),
             room=room or parent.get("room"),

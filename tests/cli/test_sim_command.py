@@ -1,0 +1,43 @@
+"""`asimov sim`'s input checks: each bad option is one line, exit 2, before any connection."""
+
+from __future__ import annotations
+
+import pytest
+from cli_helpers import Run
+
+URL = ("--url", "ws://127.0.0.1:9", "--token", "a.b.c")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ((), "asimov: error: no robot to talk to"),
+        ((*URL, "--start-mode", "bogus"), "asimov: error: --start-mode: unknown mode 'bogus'"),
+        ((*URL, "--set", "drop_fraction=2"), "asimov: error: --sim-set: drop_fraction must be"),
+        ((*URL, "--set", "nope=1"), "asimov: error: --sim-set wants KEY=VALUE"),
+    ],
+)
+def test_bad_sim_options_are_one_line_and_exit_2(
+    run: Run, args: tuple[str, ...], message: str
+) -> None:
+    result = run("sim", *args)
+    assert result.exit_code == 2
+    assert result.stderr.startswith(message), result.stderr
+    assert len(result.stderr.splitlines()) == 1
+    assert result.stdout == ""
+
+
+@pytest.mark.parametrize(
+    ("root", "message"),
+    [
+        (("--sim",), "`asimov sim` joins a LiveKit room"),
+        (("--robot", "r1"), "--robot names the robot to talk to"),
+        (("--sim-set", "seed=1"), "--sim-set is for --sim"),
+    ],
+)
+def test_root_options_that_do_not_apply_to_sim_are_refused(
+    run: Run, root: tuple[str, ...], message: str
+) -> None:
+    result = run(*root, "sim", *URL)
+    assert result.exit_code == 2
+    assert message in result.stderr
