@@ -56,6 +56,23 @@ Timeout = Annotated[
 ]
 
 
+def _field_option(message: str, names: Sequence[str], example: str) -> object:
+    return typer.Option(
+        "--field",
+        "-f",
+        metavar="NAME",
+        help=f"Keep only this {message} field (repeatable), e.g. {example}; "
+        "received_us is always kept.",
+        autocompletion=lambda incomplete: _complete(names, incomplete),
+    )
+
+
+TelemetryField = Annotated[
+    list[str] | None, _field_option("EdgeTelemetry", TELEMETRY_FIELDS, "joint_temp")
+]
+EventField = Annotated[list[str] | None, _field_option("EdgeEvent", EVENT_FIELDS, "diagnostics")]
+
+
 def register(app: typer.Typer) -> None:
     """Add `tail telemetry` and `tail events` to the root app."""
     tail_app = typer.Typer(
@@ -72,17 +89,7 @@ def telemetry(
     as_json: Json = False,
     count: Count = None,
     once: Once = False,
-    field: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--field",
-            "-f",
-            metavar="NAME",
-            help="Keep only this EdgeTelemetry field (repeatable), e.g. joint_temp; "
-            "received_us is always kept.",
-            autocompletion=lambda incomplete: _complete(TELEMETRY_FIELDS, incomplete),
-        ),
-    ] = None,
+    field: TelemetryField = None,
     timeout: Timeout = 10.0,
     gap_timeout: Annotated[
         float,
@@ -118,17 +125,7 @@ def events(
         list[EventKind] | None,
         typer.Option("--kind", "-k", case_sensitive=False, help="Only this kind (repeatable)."),
     ] = None,
-    field: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--field",
-            "-f",
-            metavar="NAME",
-            help="Keep only this EdgeEvent field (repeatable), e.g. diagnostics; "
-            "received_us is always kept.",
-            autocompletion=lambda incomplete: _complete(EVENT_FIELDS, incomplete),
-        ),
-    ] = None,
+    field: EventField = None,
     timeout: Timeout = 10.0,
 ) -> None:
     """Follow system events: errors, ~1/s diagnostics and controller changes.
