@@ -24,6 +24,9 @@ LEG_JOINTS: tuple[int, ...] = tuple(range(12))
 UPPER_BODY_JOINTS: tuple[int, ...] = tuple(range(12, JOINT_COUNT))
 
 
+_FLOAT32_SLACK = 1e-6  # well above float32 rounding near ±2 rad (about 1.2e-7)
+
+
 @dataclass(frozen=True)
 class JointLimit:
     """Allowed position range of one joint in radians."""
@@ -32,8 +35,12 @@ class JointLimit:
     high: float
 
     def contains(self, value: float) -> bool:
-        """True when `value` lies inside the range (inclusive)."""
-        return self.low <= value <= self.high
+        """True when `value` lies inside the range (inclusive, to float32 precision).
+
+        Positions travel as float32: 0.79 arrives as 0.7900000214…, and a target
+        exactly at a published limit must not be refused for that.
+        """
+        return self.low - _FLOAT32_SLACK <= value <= self.high + _FLOAT32_SLACK
 
 
 # The ankle motors A and B drive pitch and roll together; their published

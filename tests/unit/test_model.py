@@ -89,7 +89,9 @@ def test_bad_user_limits_are_refused(overrides: dict[str, tuple[float, float]], 
 
 @given(st.floats(allow_nan=False), st.floats(allow_nan=False), st.floats(allow_nan=False))
 def test_joint_limit_contains_is_the_closed_interval(low: float, high: float, x: float) -> None:
-    assert joints.JointLimit(low, high).contains(x) == (low <= x <= high)
+    # Closed, widened by 1e-6 so a float32-rounded target at the limit passes.
+    slack = 1e-6
+    assert joints.JointLimit(low, high).contains(x) == (low - slack <= x <= high + slack)
 
 
 # --------------------------------------------------------------------- modes

@@ -357,3 +357,13 @@ async def test_after_close_nothing_is_sent_and_no_stream_starts() -> None:
     with pytest.raises(LinkError, match="closed"):
         await anext(session.telemetry())
     assert transport.payloads == []
+
+
+async def test_a_target_exactly_at_a_published_limit_survives_float32_rounding() -> None:
+    transport = FakeTransport()
+    positions = [0.0] * 25
+    positions[JOINT_INDEX["L_Hip_Roll"]] = 0.79  # arrives as 0.7900000214... on the wire
+    positions[JOINT_INDEX["L_Hip_Pitch"]] = -2.09
+    async with RobotSession(transport) as session:
+        await session.send(codec.full_trajectory([codec.joint_segment(positions)]))
+    assert len(transport.payloads) == 1
