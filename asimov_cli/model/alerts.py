@@ -8,7 +8,6 @@ does not know (a newer firmware) are shown by number, never dropped.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import IntEnum
 
 import asimov_protocol
 
@@ -17,12 +16,8 @@ MOTOR_TEMP_HIGH = int(asimov_protocol.AlertId.MOTOR_TEMP_HIGH)
 FALL_DETECTED = int(asimov_protocol.AlertId.FALL_DETECTED)
 
 
-class Severity(IntEnum):
-    """Alert severity as carried on the wire."""
-
-    CRITICAL = 0
-    WARNING = 1
-    INFO = 2
+# The maker's catalog owns the severity classes (CRITICAL=0, WARNING=1, INFO=2).
+Severity = asimov_protocol.AlertSeverity
 
 
 @dataclass(frozen=True)
