@@ -146,6 +146,8 @@ _applied = attrgetter("seq", "recv_us", "proc_us", "age_us")
 
 def telemetry_dict(msg: pb.EdgeTelemetry) -> dict[str, object]:
     """One EdgeTelemetry as a dict: proto field names, every field, enums by name."""
+    # Re-serialise rather than reuse the received bytes: our own encoding is
+    # always packed, which the bytes-field twin relies on; a sender may not pack.
     chunks: tuple[bytes, ...] = _float_fields(_float_bytes_of(msg.SerializeToString()))
     values = float32_values(b"".join(chunks))
     pos, vel, current, temp, quat, gyro, _gravity = chunks
