@@ -32,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "e2e"))
 import harness
 
 from asimov_cli.session.session import RobotSession
+from asimov_cli.transports.process_exit import exit_process
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
@@ -301,4 +302,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())  # the SDK's native threads must not outlive the interpreter

@@ -8,7 +8,8 @@ LiveKit and Textual load inside the command that needs them.
 from __future__ import annotations
 
 import sys
-from typing import Annotated
+import traceback
+from typing import Annotated, NoReturn
 
 import typer
 
@@ -16,6 +17,7 @@ from asimov_cli import __version__
 from asimov_cli.commands import options, output, sim, stand, tail
 from asimov_cli.config import ConnectionFlags
 from asimov_cli.session.errors import AsimovError
+from asimov_cli.transports.process_exit import exit_process
 
 app = typer.Typer(
     name="asimov",
@@ -105,10 +107,24 @@ def root(
     ctx.obj = resolved
 
 
-def main() -> None:
+def main() -> NoReturn:
     """The `asimov` console script (and `python -m asimov_cli`)."""
     try:
         with output.user_errors():
             app(prog_name="asimov")
+        code = 0
     except typer.Exit as done:
-        sys.exit(done.exit_code)
+        code = done.exit_code
+    except SystemExit as done:
+        code = _exit_code(done)
+    except Exception:  # a bug: keep its traceback, as the interpreter would print it
+        traceback.print_exc()
+        code = 1
+    exit_process(code)
+
+
+def _exit_code(done: SystemExit) -> int:
+    if done.code is None or isinstance(done.code, int):
+        return done.code or 0
+    print(done.code, file=sys.stderr)
+    return 1

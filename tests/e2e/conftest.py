@@ -17,6 +17,8 @@ from collections.abc import Iterator
 import harness
 import pytest
 
+from asimov_cli.transports.process_exit import flush_stdio, native_runtime_started
+
 _rooms = itertools.count(1)
 
 
@@ -27,6 +29,7 @@ def _unavailable(reason: str) -> None:
 
 
 _binary: dict[str, str | harness.HarnessUnavailable] = {}
+_exit_status: list[int] = []
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
@@ -69,3 +72,21 @@ def livekit(livekit_server: harness.LiveKitServer) -> Iterator[harness.LiveKitSe
 def room_name(request: pytest.FixtureRequest) -> str:
     """A room of this test's own."""
     return f"{request.node.name[:40]}-{next(_rooms)}"
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    _exit_status.append(int(exitstatus))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Leave with pytest's status before the interpreter's teardown, once the SDK has run here.
+
+    The SDK's native threads can call back into a finalizing interpreter and
+    abort the process (see asimov_cli/transports/process_exit.py); this
+    process ran the SDK in-process, so it skips that teardown as the CLI does.
+    """
+    if native_runtime_started() and _exit_status:
+        harness.cleanup_at_exit()
+        flush_stdio()
+        os._exit(_exit_status[-1])

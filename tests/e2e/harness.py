@@ -312,7 +312,8 @@ _live: list[tuple[LiveKitServer, NetNamespace]] = []
 
 
 @atexit.register
-def _cleanup_at_exit() -> None:
+def cleanup_at_exit() -> None:
+    """Stop every server and delete every namespace this process still has."""
     while _live:
         server, netns = _live.pop()
         server.stop()

@@ -111,6 +111,13 @@ def robot(env: dict[str, str], *args: str) -> Iterator[Robot]:
         sim.leave()
 
 
+def _reap(process: subprocess.Popen[str]) -> None:
+    """Kill `process` if it still runs, and close its pipes."""
+    if process.poll() is None:
+        process.kill()
+    process.communicate(timeout=10)
+
+
 def frames(stdout: str) -> list[dict[str, object]]:
     return [json.loads(line) for line in stdout.splitlines()]
 
@@ -177,12 +184,12 @@ def test_tail_resumes_by_itself_when_the_robot_restarts(env: dict[str, str]) -> 
         assert tail.stdout is not None
         seen = [json.loads(tail.stdout.readline()) for _ in range(5)]
         first.__exit__(None, None, None)
-        assert sim.process.returncode == 130
+        assert sim.process.returncode == 130, "".join(sim.stderr)
         with robot(env, "--seed", "2"):
             out, err = tail.communicate(timeout=BOUND_S)
     finally:
-        if tail.poll() is None:
-            tail.kill()
+        sim.leave()  # a no-op once it has left
+        _reap(tail)
     assert tail.returncode == 0, err
     sequences = [line["sequence"] for line in seen + frames(out)]
     assert len(sequences) == 30
@@ -206,8 +213,7 @@ def test_robot_leaving_ends_tail_with_a_clear_error(env: dict[str, str]) -> None
         try:
             _, err = tail.communicate(timeout=BOUND_S)
         finally:
-            if tail.poll() is None:
-                tail.kill()
+            _reap(tail)
     assert tail.returncode == 1
     assert err.splitlines()[-1] == (
         f"asimov: error: robot asimov-sim left room {env['ASIMOV_ROOM']} "
