@@ -45,7 +45,7 @@ class TelemetryView:
         for alert in message.active_alerts:
             info = describe_alert(alert.id)
             source = _source_name(info.name, alert.source_id)
-            style = _severity_style(alert.severity)
+            style = _severity_style(alert.severity, info.severity)
             text.append(f"  {info.name}({source} {alert.value}/{alert.threshold})", style=style)
         if message.error_flags:
             faults = describe_error_flags(message.error_flags)
@@ -79,11 +79,12 @@ def _source_name(alert_name: str, source_id: int) -> str:
     return f"src {source_id}"
 
 
-def _severity_style(value: int) -> str:
+def _severity_style(value: int, catalog: Severity) -> str:
+    """The style for the severity the robot sent, or the catalog's when it sent no known one."""
     try:
         return _SEVERITY_STYLE[Severity(value)]
     except ValueError:
-        return ""
+        return _SEVERITY_STYLE[catalog]
 
 
 def event_line(event: EventFrame) -> Text:

@@ -28,28 +28,28 @@ class AlertInfo:
     name: str
     description: str
     known: bool
+    severity: Severity  # the id's class in the catalog; the wire's `severity` may say more
 
 
 def describe_alert(alert_id: int) -> AlertInfo:
-    """The catalog's name and description for `alert_id`; `ALERT_<n>` when unknown."""
+    """The catalog's name, description and severity for `alert_id`; `ALERT_<n>` when unknown."""
+    severity = catalog_severity(alert_id)
     try:
         member = asimov_protocol.AlertId(alert_id)
     except ValueError:
-        return AlertInfo(alert_id, f"ALERT_{alert_id}", "Unrecognized firmware alert ID.", False)
+        return AlertInfo(
+            alert_id, f"ALERT_{alert_id}", "Unrecognized firmware alert ID.", False, severity
+        )
     description = asimov_protocol.get_alert_definition(member)
-    return AlertInfo(alert_id, member.name, str(description), True)
-
-
-def severity_name(severity: int) -> str:
-    """CRITICAL, WARNING, INFO, or `SEVERITY_<n>` for a value outside the table."""
-    try:
-        return Severity(severity).name
-    except ValueError:
-        return f"SEVERITY_{severity}"
+    return AlertInfo(alert_id, member.name, str(description), True, severity)
 
 
 def catalog_severity(alert_id: int) -> Severity:
-    """The severity class of an id by its range: 0–15 critical, 16–31 warning, else info."""
+    """The catalog's class for an id, by its range: 0–15 critical, 16–31 warning, else info.
+
+    The maker publishes the ranges (a test checks them against every id it
+    knows); a range rule also classes ids from a newer firmware.
+    """
     if alert_id < 16:
         return Severity.CRITICAL
     if alert_id < 32:

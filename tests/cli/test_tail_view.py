@@ -2,14 +2,26 @@
 
 from __future__ import annotations
 
+from rich.text import Text
+
 from asimov_cli.commands.tail_view import TelemetryView, event_line
-from asimov_cli.model.alerts import FALL_DETECTED, MOTOR_OVERTEMP, error_flag_for_alert
+from asimov_cli.model.alerts import (
+    FALL_DETECTED,
+    MOTOR_OVERTEMP,
+    MOTOR_TEMP_HIGH,
+    error_flag_for_alert,
+)
 from asimov_cli.model.state import EventFrame, TelemetryFrame
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 
 def frame(sequence: int, received_us: int, **fields: object) -> TelemetryFrame:
     return TelemetryFrame(pb.EdgeTelemetry(sequence=sequence, **fields), received_us, 0.0)  # type: ignore[arg-type]
+
+
+def style_of(text: Text, part: str) -> str:
+    start = text.plain.index(part)
+    return next(str(span.style) for span in text.spans if span.start <= start < span.end)
 
 
 def test_alerts_by_catalog_name_faults_decoded_and_gaps_counted() -> None:
@@ -32,6 +44,7 @@ def test_alerts_by_catalog_name_faults_decoded_and_gaps_counted() -> None:
                 ),
                 pb.FirmwareAlert(id=FALL_DETECTED, severity=0, source_id=0),
                 pb.FirmwareAlert(id=999, severity=7, source_id=1),
+                pb.FirmwareAlert(id=MOTOR_TEMP_HIGH, severity=9, source_id=2),
             ],
             error_flags=1 | error_flag_for_alert(MOTOR_OVERTEMP),
         )
@@ -42,6 +55,10 @@ def test_alerts_by_catalog_name_faults_decoded_and_gaps_counted() -> None:
     assert "MOTOR_OVERTEMP(L_Knee 82/80)" in text
     assert "FALL_DETECTED(src 0 0/0)" in text
     assert "ALERT_999(src 1 0/0)" in text
+    # Styled by the severity the robot sent, or by the catalog's class when it sent no known one.
+    assert style_of(second, "MOTOR_OVERTEMP(") == "bold red"
+    assert style_of(second, "ALERT_999(") == "blue"
+    assert style_of(second, "MOTOR_TEMP_HIGH(") == "yellow"
     assert text.endswith("faults DAMP_LATCHED,MOTOR_OVERTEMP")
 
 

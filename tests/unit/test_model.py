@@ -137,12 +137,6 @@ def test_unknown_alert_ids_are_shown_by_number(alert_id: int) -> None:
 
 
 def test_severities() -> None:
-    assert [alerts.severity_name(s) for s in (0, 1, 2, 3)] == [
-        "CRITICAL",
-        "WARNING",
-        "INFO",
-        "SEVERITY_3",
-    ]
     assert alerts.catalog_severity(0) is alerts.Severity.CRITICAL
     assert alerts.catalog_severity(15) is alerts.Severity.CRITICAL
     assert alerts.catalog_severity(16) is alerts.Severity.WARNING
@@ -150,6 +144,16 @@ def test_severities() -> None:
     assert alerts.catalog_severity(32) is alerts.Severity.INFO
     for member in asimov_protocol.AlertSeverity:
         assert alerts.Severity(int(member)).name == member.name
+    assert alerts.describe_alert(alerts.MOTOR_OVERTEMP).severity is alerts.Severity.CRITICAL
+    assert alerts.describe_alert(alerts.MOTOR_TEMP_HIGH).severity is alerts.Severity.WARNING
+    assert alerts.describe_alert(99).severity is alerts.Severity.INFO
+
+
+def test_the_severity_ranges_agree_with_every_id_in_the_makers_catalog() -> None:
+    catalog = asimov_protocol.alerts.ALERT_CATALOG_DATA  # the maker's data, not its public API
+    assert len(catalog) == asimov_protocol.ALERT_COUNT
+    for entry in catalog:
+        assert alerts.catalog_severity(entry["alert_id"]) == entry["severity_value"], entry
 
 
 def test_error_flags_decode_the_damp_latch_and_critical_alerts() -> None:
