@@ -6,7 +6,11 @@ Starts a server in a private network namespace (tests/e2e/harness.py), joins
 it, and times two paths, one message in flight at a time:
 
   cmd: `RobotSession.send` -> decoded on the robot side (`LiveKitRobotEndpoint`)
-  tel: `push_telemetry` on the robot side -> decoded frame out of `session.telemetry()`
+  tel: `push_telemetry` on the robot side -> decoded in the session (`on_telemetry`)
+
+and, for asimov-cli only, `tel-stream`: the same frame further on, out of
+`session.telemetry()`, which adds one event-loop hop (the session's fan-out
+queue) on top of the issue's end point;
 
 and the same two paths written with nothing but LiveKit calls and protobuf
 decoding (the baseline). Samples alternate between the two so machine noise
@@ -32,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "e2e"))
 import harness
 
 from asimov_cli.session.session import RobotSession
+from asimov_cli.session.transport import Transport
 from asimov_cli.transports.process_exit import exit_process
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -54,7 +59,7 @@ class Samples:
 
     def line(self) -> str:
         return (
-            f"{self.name:12s} n={len(self.ms):4d} lost={self.lost:3d} "
+            f"{self.name:15s} n={len(self.ms):4d} lost={self.lost:3d} "
             f"p50={self.pct(50):7.3f} ms p99={self.pct(99):7.3f} ms max={max(self.ms):7.3f} ms"
         )
 
@@ -105,22 +110,35 @@ Send = Callable[[], Awaitable[int]]
 
 
 async def measure(
-    samples: Samples | None, count: int, send: Send, arrivals: Arrivals, deadline: float
+    samples: Samples | None,
+    count: int,
+    send: Send,
+    arrivals: Arrivals,
+    deadline: float,
+    further: tuple[Samples, Arrivals] | None = None,
 ) -> None:
-    """Send `count` messages one at a time, each waited for (None: warm-up, not recorded)."""
+    """Send `count` messages one at a time, each waited for (None: warm-up, not recorded).
+
+    `further`: a later point on the same path, timed from the same send.
+    """
     for _ in range(count):
         if time.monotonic() > deadline:
             break
         t0 = time.perf_counter_ns()
         sequence = await send()
-        t1 = await arrivals.wait(sequence)
-        if samples is None:
-            pass
-        elif t1 is None:
-            samples.lost += 1
-        else:
-            samples.ms.append((t1 - t0) / 1e6)
+        _record(samples, t0, await arrivals.wait(sequence))
+        if further is not None:
+            _record(further[0], t0, await further[1].wait(sequence))
         await asyncio.sleep(0.002)  # let the link go idle, as between real commands
+
+
+def _record(samples: Samples | None, t0: int, t1: int | None) -> None:
+    if samples is None:
+        return
+    if t1 is None:
+        samples.lost += 1
+    else:
+        samples.ms.append((t1 - t0) / 1e6)
 
 
 class Rig:
@@ -156,6 +174,20 @@ def _token(server: harness.LiveKitServer, room: str, identity: str, robot: bool 
     return mint_token(server.api_key, server.api_secret, room, identity, robot=robot)
 
 
+class _TimedSession(RobotSession):
+    """A RobotSession that notes when it has decoded each telemetry frame."""
+
+    def __init__(self, transport: Transport, decoded: Arrivals) -> None:
+        super().__init__(transport)
+        self._decoded = decoded
+
+    def on_telemetry(self, payload: bytes, received_us: int) -> None:
+        before = self.latest
+        super().on_telemetry(payload, received_us)
+        if self.latest is not before and self.latest is not None:
+            self._decoded.arrived(self.latest.sequence)
+
+
 class OursRig(Rig):
     """RobotSession over LiveKitTransport, robot side LiveKitRobotEndpoint."""
 
@@ -164,7 +196,9 @@ class OursRig(Rig):
 
         self.robot = LiveKitRobotEndpoint(server.url, _token(server, room, "robot", robot=True))
         await self.robot.open(self._on_command)
-        self.session = RobotSession(LiveKitTransport(server.url, _token(server, room, "client")))
+        transport = LiveKitTransport(server.url, _token(server, room, "client"))
+        self.session = _TimedSession(transport, self.telemetry)
+        self.streamed = Arrivals()
         await self.session.__aenter__()
         self._reader = asyncio.create_task(self._read())
 
@@ -175,7 +209,7 @@ class OursRig(Rig):
 
     async def _read(self) -> None:
         async for frame in self.session.telemetry():
-            self.telemetry.arrived(frame.sequence)
+            self.streamed.arrived(frame.sequence)
 
     async def send_command(self) -> int:
         return (await self.session.send(codec.velocity(vx=0.3))).sequence
@@ -254,6 +288,9 @@ async def run(server: harness.LiveKitServer, samples: int, budget_s: float) -> s
     results = {
         (rig.name, path): Samples(f"{rig.name} {path}") for rig in rigs for path in ("cmd", "tel")
     }
+    ours = rigs[0]
+    assert isinstance(ours, OursRig)
+    stream = Samples("ours tel-stream")
     try:
         for rig in rigs:  # warm-up: the subscription settles, the first frames may be lost
             await measure(None, 20, rig.send_command, rig.commands, deadline)
@@ -265,11 +302,12 @@ async def run(server: harness.LiveKitServer, samples: int, budget_s: float) -> s
                 for rig in rigs if i % 2 == 0 else rigs[::-1]:
                     send = rig.send_command if path == "cmd" else rig.push_telemetry
                     arrivals = rig.commands if path == "cmd" else rig.telemetry
-                    await measure(results[rig.name, path], 1, send, arrivals, deadline)
+                    further = (stream, ours.streamed) if (rig, path) == (ours, "tel") else None
+                    await measure(results[rig.name, path], 1, send, arrivals, deadline, further)
     finally:
         for rig in rigs:
             await asyncio.wait_for(rig.stop(), 10)
-    for result in results.values():
+    for result in (*results.values(), stream):
         print(result.line())
         if len(result.ms) < samples:
             print(f"  (only {len(result.ms)} of {samples} samples: lost or out of time)")
