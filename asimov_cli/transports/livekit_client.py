@@ -234,6 +234,9 @@ class LiveKitTransport(Transport):
             async for frame in stream:
                 if self._sink is not None:
                     self._sink.on_telemetry(frame.payload, now_us())
+                # Let the readers it woke run before asking the SDK for the next
+                # frame: that request is a synchronous native call (~0.1 ms).
+                await asyncio.sleep(0)
         except rtc.SubscribeDataTrackError as exc:
             log.warning("telemetry subscription from %s ended: %s", track.publisher_identity, exc)
         finally:
