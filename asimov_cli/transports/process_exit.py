@@ -4,9 +4,9 @@ The SDK's native side (Rust, tokio) runs worker threads that call back into
 Python. If one of them calls back while the interpreter is finalizing, Python
 ends that thread with a forced unwind, which Rust may not unwind through: the
 process aborts (SIGABRT, exit -6; "panic in a function that cannot unwind")
-after the command has already done its work. It happened about one exit in
-ten on these machines when `asimov sim` was stopped with a subscriber in the
-room.
+after the command has already done its work. Stopping `asimov sim` with a
+subscriber in the room did this 5 times in 175 tries on these machines (4 of
+them in one run of 35), and in none of 100 tries with this module.
 
 So a process whose native runtime was started leaves with `os._exit` once its
 work is done: every room has been left and every command acknowledged before
