@@ -32,7 +32,7 @@ def native_runtime_started() -> bool:
     return client is not None and getattr(client, "_instance", None) is not None
 
 
-def flush_stdio() -> None:
+def _flush_stdio() -> None:
     """Flush stdout and stderr, ignoring a reader that has gone."""
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError, AttributeError):
@@ -42,6 +42,6 @@ def flush_stdio() -> None:
 def exit_process(code: int) -> NoReturn:
     """Leave with `code`: via `os._exit` when the SDK's native runtime runs, else `sys.exit`."""
     if native_runtime_started():
-        flush_stdio()
+        _flush_stdio()
         os._exit(code)
     sys.exit(code)

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 import harness
 import pytest
 
-from asimov_cli.transports.process_exit import flush_stdio, native_runtime_started
+from asimov_cli.transports.process_exit import exit_process, native_runtime_started
 
 _rooms = itertools.count(1)
 
@@ -88,5 +88,4 @@ def pytest_unconfigure(config: pytest.Config) -> None:
     """
     if native_runtime_started() and _exit_status:
         harness.cleanup_at_exit()
-        flush_stdio()
-        os._exit(_exit_status[-1])
+        exit_process(_exit_status[-1])
