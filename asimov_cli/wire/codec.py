@@ -165,25 +165,67 @@ def now_us() -> int:
     return time.time_ns() // 1000
 
 
+SEQUENCE_TICK_US = 10_000
+"""One step of the clock that seeds command sequence numbers: 10 ms (uint32 wraps in ~497 days)."""
+_UINT32 = 0xFFFFFFFF
+
+
+def clock_sequence(clock_us: int) -> int:
+    """The sequence number the wall clock gives at `clock_us`: 10 ms units, as a uint32, never 0."""
+    return ((clock_us // SEQUENCE_TICK_US) & _UINT32) or 1
+
+
+def serial_ahead(a: int, b: int) -> bool:
+    """True when uint32 `a` is after `b` in serial-number order (RFC 1982), across a wrap."""
+    return 0 < ((a - b) & _UINT32) < 0x80000000
+
+
 class CommandEncoder:
     """Wraps command bodies in CloudCommand envelopes for one session.
 
-    Every envelope carries `timestamp_us` and a sequence number that increases
-    by one per command, starting at `first_sequence`.
+    Every envelope carries `timestamp_us` and a sequence number one above the
+    last. By default numbering starts at `first_sequence`; with `clock_seeded`
+    it follows the cross-process rule instead: each number is the last one plus
+    one, but never below `clock_sequence(now)`, and never 0. A process started
+    later therefore never sends a lower number than one started earlier, as
+    long as no process sends more than 100 commands per second for long (each
+    would run ahead of the clock) and the wall clock does not step back. How
+    the robot scopes and orders sequence numbers is not published (facts §3),
+    so this is the safe reading: a later `asimov stop` is always newer.
     """
 
-    def __init__(self, clock_us: Callable[[], int] = now_us, first_sequence: int = 1) -> None:
+    def __init__(
+        self,
+        clock_us: Callable[[], int] = now_us,
+        first_sequence: int = 1,
+        *,
+        clock_seeded: bool = False,
+    ) -> None:
         self._clock_us = clock_us
-        self._next = first_sequence
+        self._clock_seeded = clock_seeded
+        # Clock-seeded: the first envelope takes the clock (read when it is built).
+        self._next: int | None = None if clock_seeded else first_sequence
 
     @property
     def next_sequence(self) -> int:
-        """The sequence number the next envelope will carry."""
-        return self._next
+        """The sequence number the next envelope would carry if it were built now."""
+        return self._sequence_at(self._clock_us())
+
+    def _sequence_at(self, clock_us: int) -> int:
+        last = self._next
+        if not self._clock_seeded:
+            assert last is not None
+            return last
+        clock = clock_sequence(clock_us)
+        if last is None or serial_ahead(clock, last):
+            return clock
+        return last or 1
 
     def envelope(self, body: CommandBody) -> pb.CloudCommand:
         """The next CloudCommand for `body`; raises CommandError if it is too large."""
-        cmd = pb.CloudCommand(timestamp_us=self._clock_us(), sequence=self._next)
+        timestamp_us = self._clock_us()
+        sequence = self._sequence_at(timestamp_us)
+        cmd = pb.CloudCommand(timestamp_us=timestamp_us, sequence=sequence)
         if isinstance(body, pb.VelocityCommand):
             cmd.velocity.CopyFrom(body)
         elif isinstance(body, pb.TrajectoryRequest):
@@ -197,7 +239,7 @@ class CommandEncoder:
             raise CommandError(
                 f"command is {size} bytes, over the {MAX_COMMAND_BYTES}-byte packet limit"
             )
-        self._next = (self._next + 1) & 0xFFFFFFFF
+        self._next = (sequence + 1) & _UINT32
         return cmd
 
 

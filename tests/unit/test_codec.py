@@ -239,3 +239,45 @@ def test_envelope_refuses_what_is_not_a_command_body() -> None:
     encoder = codec.CommandEncoder(ticking())
     rejects(lambda: encoder.envelope(pb.EdgeTelemetry()), "EdgeTelemetry")  # type: ignore[arg-type]
     assert encoder.next_sequence == 1
+
+
+# ------------------------------------------------ sequence across processes
+def test_clock_seeded_sequence_starts_at_the_clock_in_10ms_units() -> None:
+    now = [1_700_000_000_123_456]
+    encoder = codec.CommandEncoder(lambda: now[0], clock_seeded=True)
+    first = encoder.envelope(codec.zero_velocity()).sequence
+    assert first == (1_700_000_000_123_456 // 10_000) & 0xFFFFFFFF
+    # Faster than the clock: one up per command.
+    assert encoder.envelope(codec.zero_velocity()).sequence == first + 1
+    now[0] += 1_000_000  # a second later: the clock is ahead again, and wins
+    assert encoder.envelope(codec.zero_velocity()).sequence == first + 100
+
+
+@given(
+    start_us=st.integers(0, 2**63),
+    gap_us=st.integers(0, 10**9),
+    commands=st.integers(1, 50),
+)
+def test_a_process_started_later_never_sends_a_lower_sequence(
+    start_us: int, gap_us: int, commands: int
+) -> None:
+    # The earlier process sends at 10 Hz, under the 100/s the rule allows.
+    clock = [start_us]
+    earlier = codec.CommandEncoder(lambda: clock[0], clock_seeded=True)
+    sent = []
+    for _ in range(commands):
+        sent.append(earlier.envelope(codec.velocity(0.3)).sequence)
+        clock[0] += 100_000
+    clock[0] += gap_us
+    later = codec.CommandEncoder(lambda: clock[0], clock_seeded=True)
+    first_later = later.envelope(codec.zero_velocity()).sequence
+    for previous in sent:
+        assert previous == first_later or codec.serial_ahead(first_later, previous)
+    assert 0 not in sent and first_later != 0
+
+
+def test_clock_seeded_sequence_skips_zero_on_wrap() -> None:
+    wrap_us = 2**32 * 10_000
+    encoder = codec.CommandEncoder(lambda: wrap_us - 10_000, clock_seeded=True)
+    assert encoder.envelope(codec.zero_velocity()).sequence == 2**32 - 1
+    assert encoder.envelope(codec.zero_velocity()).sequence == 1
