@@ -33,27 +33,29 @@ def test_joints_are_the_25_in_firmware_order() -> None:
     assert tuple(range(12, 25)) == joints.UPPER_BODY_JOINTS
 
 
-def test_published_leg_limits_and_unknown_upper_body() -> None:
+def test_published_limits_for_every_joint() -> None:
     limits = joints.DEFAULT_LIMITS
-    assert limits["L_Hip_Pitch"] == joints.JointLimit(-2.09, 1.00)
-    assert limits["R_Hip_Pitch"] == joints.JointLimit(-1.00, 2.09)
+    assert limits["L_Hip_Pitch"] == joints.JointLimit(-2.0944, 1.0)
+    assert limits["R_Hip_Pitch"] == joints.JointLimit(-1.0, 2.0944)
     assert limits["L_Knee"] == joints.JointLimit(0.0, 1.5)
     assert limits["R_Knee"] == joints.JointLimit(-1.5, 0.0)
-    assert all(limits[name] is None for name in FIRMWARE_ORDER[12:])
+    assert limits["R_Elbow"] == joints.JointLimit(-2.4435, 0.0)
+    assert limits["Neck_Pitch"] == joints.JointLimit(-0.7854, 0.7854)
+    assert all(limits[name] is not None for name in FIRMWARE_ORDER)
     assert set(limits) == set(FIRMWARE_ORDER)
 
 
 def test_positions_inside_the_limits_pass_and_boundaries_are_inside() -> None:
     positions = [0.0] * 25
-    positions[joints.JOINT_INDEX["L_Hip_Pitch"]] = -2.09
-    positions[joints.JOINT_INDEX["R_Hip_Pitch"]] = 2.09
-    positions[joints.JOINT_INDEX["Neck_Yaw"]] = 100.0  # no published limit
+    positions[joints.JOINT_INDEX["L_Hip_Pitch"]] = -2.0944
+    positions[joints.JOINT_INDEX["R_Hip_Pitch"]] = 2.0944
+    positions[joints.JOINT_INDEX["Neck_Yaw"]] = 1.5708
     joints.check_positions(positions)
 
 
 @pytest.mark.parametrize(
     ("name", "value"),
-    [("L_Knee", -0.01), ("R_Knee", 0.2), ("L_Ankle_A", 0.36), ("R_Hip_Roll", -0.8)],
+    [("L_Knee", -0.01), ("R_Knee", 0.2), ("L_Ankle_A", 0.8), ("R_Hip_Roll", -0.8)],
 )
 def test_a_position_outside_its_limit_names_the_joint(name: str, value: float) -> None:
     positions = [0.0] * 25
@@ -70,7 +72,8 @@ def test_user_limits_override_and_are_checked() -> None:
     positions[joints.JOINT_INDEX["Neck_Yaw"]] = 1.2
     with pytest.raises(joints.JointLimitError, match="Neck_Yaw"):
         joints.check_positions(positions, table)
-    assert joints.DEFAULT_LIMITS["Neck_Yaw"] is None  # the default table is untouched
+    # The default table is untouched.
+    assert joints.DEFAULT_LIMITS["Neck_Yaw"] == joints.JointLimit(-1.5708, 1.5708)
 
 
 @pytest.mark.parametrize(
