@@ -5,8 +5,9 @@
 """
 
 from asimov_cli.sim.config import SimConfig
+from asimov_cli.sim.handling import AutoDamp
 from asimov_cli.sim.record import ReceivedCommand
 from asimov_cli.sim.robot import SimRobot
 from asimov_cli.sim.runner import SimRunner
 
-__all__ = ["ReceivedCommand", "SimConfig", "SimRobot", "SimRunner"]
+__all__ = ["AutoDamp", "ReceivedCommand", "SimConfig", "SimRobot", "SimRunner"]

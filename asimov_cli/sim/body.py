@@ -4,11 +4,15 @@ Not a physics engine: each posture is a small, plausible model.
 
 - `limp` (DAMP): joints sag toward a lying pose and a standing body tips over,
   faster as it leans, until it lies flat (projected gravity z near 0).
-- `rise` (the STAND ramp): joints move on a straight line to the stand pose
-  and the body is brought upright, as a handler or gantry would lift it.
-- `hold` (STAND and MOVE): joints track PD targets (time constant
-  `TRACK_TAU_S`); while walking the policy adds a gait proportional to speed,
-  the body sways a little and yaw integrates the turn rate.
+- `rise` (the STAND ramp): joints move on a straight line from where they were
+  to the stand pose and the body is brought upright, as a handler or gantry
+  would lift a lying robot.
+- `hold` (STAND after the ramp, and MOVE/POLICY): joints track PD targets (time
+  constant `TRACK_TAU_S`); while walking the policy adds a gait proportional to
+  speed, the body sways a little and yaw integrates the turn rate.
+- `drive` (MOVE/TRAJECTORY): joints track PD targets with no balance loop. A
+  body within `STATIC_TILT_RAD` of vertical stays as it is; one leaning further
+  (or lying, when the session began in DAMP) keeps toppling as in `limp`.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ SAG_TAU_S = 0.4
 WALK_TAU_S = 0.3
 SWAY_TAU_S = 0.1
 LYING_TILT_RAD = 1.5
+STATIC_TILT_RAD = 0.25
 UPPER_HOLD_A = 0.3
 
 
@@ -119,7 +124,15 @@ class Body:
         sagged = [_approach(p, g, dt, SAG_TAU_S) for p, g in zip(self.pos, LIMP_POSE, strict=True)]
         self._move_joints(dt, sagged)
         self.current = [0.0] * JOINT_COUNT
+        self._settle_walk(dt)
+        self._topple(dt, fall_direction)
+
+    def _settle_walk(self, dt: float) -> None:
+        # Without the policy nothing drives the walk: it dies out, the heading drifts to a stop.
         self.walk = Velocity(*(_approach(v, 0.0, dt, 0.1) for v in self._walk_tuple()))
+        self.yaw = math.remainder(self.yaw + self.walk.vyaw * dt, 2 * math.pi)
+
+    def _topple(self, dt: float, fall_direction: float) -> None:
         angle = self.tilt
         if angle < LYING_TILT_RAD:
             if angle < 1e-6:
@@ -142,9 +155,25 @@ class Body:
             dt, [s + (g - s) * progress for s, g in zip(start, STAND_POSE, strict=True)]
         )
         self._set_tilt(dt, tx * (1 - progress), ty * (1 - progress))
+        self._settle_walk(dt)
         self.current = [
             (3.0 if i < 12 else 0.5) * (0.5 + 0.5 * progress) for i in range(JOINT_COUNT)
         ]
+
+    def drive(self, dt: float, targets: Sequence[float], fall_direction: float) -> None:
+        """MOVE/TRAJECTORY: track `targets` with no balance; a leaning body keeps falling."""
+        tracked = [_approach(p, g, dt, TRACK_TAU_S) for p, g in zip(self.pos, targets, strict=True)]
+        self._move_joints(dt, tracked)
+        self._settle_walk(dt)
+        if self.tilt <= STATIC_TILT_RAD:
+            self.tilt_rate = (0.0, 0.0)
+            self.current = self._hold_current(targets, 0.0)
+        else:
+            self._topple(dt, fall_direction)
+            # Lying or falling, the legs carry no weight: only the tracking effort shows.
+            self.current = [
+                UPPER_HOLD_A + 2.0 * abs(t - p) for t, p in zip(targets, self.pos, strict=True)
+            ]
 
     def hold(self, dt: float, targets: Sequence[float], command: Velocity) -> None:
         """STAND or MOVE: track `targets`, walking at `command` (zero: stand still)."""

@@ -3,19 +3,21 @@
 Two clocks run in the simulator. *Sim time* drives physics: the STAND ramp,
 the arming hold, gait, heating, diagnostics and periodic errors. *Link time*
 (sim time divided by `time_scale`, i.e. real seconds under `SimRunner`) drives
-what is about the client's sending rate: the velocity watchdog and the
-controller timeout, because a client re-sends at 10 Hz of real time however
-fast the physics runs. With `time_scale=1` the two are the same.
+what is about the client's sending rate: the velocity watchdog, the
+trajectory session timeout (200 ms) and the controller timeout, because a
+client re-sends at 10 Hz (streams at 50 Hz) of real time however fast the
+physics runs. With `time_scale=1` the two are the same.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from asimov_cli.model.joints import JOINT_COUNT
 from asimov_cli.model.modes import RobotMode
 
-STAND_RAMP_S = 1.0
-"""Sim seconds from a STAND command in DAMP until telemetry reports STAND."""
+STAND_RAMP_S = 2.0
+"""Sim seconds the STAND ramp takes from the current pose to the stand pose (facts §3)."""
 
 ARM_HOLD_S = 0.5
 """Sim seconds the body must stay upright in STAND before it is armed (facts §3)."""
@@ -62,6 +64,10 @@ class SimConfig:
     diagnostics_every_s: sim seconds between EdgeDiagnostics events.
     camera_active / mic_active: reported in diagnostics; they also decide whether
         telemetry carries recent media timestamps.
+    hot_joint / hot_joint_c: motor `hot_joint` (0-24, firmware order) starts at
+        `hot_joint_c` °C instead of near ambient, then follows the thermal model.
+        At 80 °C or more it raises MOTOR_OVERTEMP (which forces DAMP, latched);
+        from 60 °C the MOTOR_TEMP_HIGH warning. For alert tests and demos.
     """
 
     seed: int = 0
@@ -80,6 +86,8 @@ class SimConfig:
     diagnostics_every_s: float = 1.0
     camera_active: bool = True
     mic_active: bool = True
+    hot_joint: int | None = None
+    hot_joint_c: float = 85.0
 
     def __post_init__(self) -> None:
         _within("time_scale", self.time_scale, 1e-3, 1e3)
@@ -98,6 +106,15 @@ class SimConfig:
             raise ValueError(f"corrupt_fraction must be within 0..1, got {self.corrupt_fraction}")
         if not 0 <= self.stale_fw_ms <= 3_600_000:
             raise ValueError(f"stale_fw_ms must be within 0..3600000, got {self.stale_fw_ms}")
+        if self.hot_joint is not None and (
+            isinstance(self.hot_joint, bool)
+            or not isinstance(self.hot_joint, int)
+            or not 0 <= self.hot_joint < JOINT_COUNT
+        ):
+            raise ValueError(
+                f"hot_joint must be a motor index 0..{JOINT_COUNT - 1}, got {self.hot_joint!r}"
+            )
+        _within("hot_joint_c", self.hot_joint_c, -40.0, 150.0)
         self.start_mode = RobotMode(self.start_mode)  # accepts "DAMP" as well as the enum
         if self.start_mode is RobotMode.UNKNOWN:
             raise ValueError("start_mode must be DAMP, STAND or MOVE")

@@ -3,6 +3,19 @@
 Events are built when they happen and queued; `SimRunner` sends them on the
 reliable system channel. Every event gets the next sequence number and the
 edge clock's timestamp when it is built.
+
+Diagnostics, every `diagnostics_every_s`, look like a running edge's:
+
+- CAN: each bus carries one frame per motor per control-loop cycle (500 Hz)
+  in every mode, with a rare lost frame or error frame.
+- ONNX: the locomotion network runs at 50 Hz in MOVE/POLICY only (facts §3;
+  STAND has no balance loop and a trajectory session no network). At boot the
+  edge runs it `ONNX_WARMUP_RUNS` times to warm it up, so `onnx_count` starts
+  there. `onnx_avg_ms` / `onnx_max_ms` are those of the last window (between
+  two diagnostics) in which the network ran; the warm-up's until it runs
+  again, so a fresh robot in STAND reports the warm-up figures, not zeros.
+- controller: "cloud" from the first command, "" again after
+  `controller_timeout_s` link seconds without one.
 """
 
 from __future__ import annotations
@@ -22,6 +35,9 @@ PERIODIC_ERRORS: tuple[tuple[pb.Subsystem, str, str], ...] = (
     (pb.SUBSYSTEM_MIC, "MIC_OVERRUN", "simulated: audio buffer overrun"),
 )
 """What `error_every_s` emits, chosen by the seeded generator."""
+
+ONNX_WARMUP_RUNS = 20
+"""Inferences the edge runs at boot to warm up the policy network."""
 
 
 @dataclass
@@ -43,8 +59,11 @@ class EdgeEvents:
         self._sequence = 0
         self._pending: list[pb.EdgeEvent] = []
         self._buses = [_Bus(motors) for motors in CAN_BUS_MOTORS]
-        self.onnx_count = 0.0
+        self.onnx_count = float(ONNX_WARMUP_RUNS)
         self._window_inferences = 0.0
+        # The first runs allocate and page in the model: a slower average, a long worst case.
+        warm_avg = rng.uniform(2.6, 3.2)
+        self._onnx_ms = (warm_avg, warm_avg + rng.uniform(6.0, 10.0))
         self.controller = ""
         self._last_command_link_s = 0.0
         self._next_diagnostics_s = config.diagnostics_every_s
@@ -129,10 +148,9 @@ class EdgeEvents:
             )
         if self._window_inferences >= 1.0:
             avg = self._rng.uniform(2.0, 2.4)
-            peak = avg + self._rng.uniform(0.3, 1.5)
-        else:
-            avg = peak = 0.0
+            self._onnx_ms = (avg, avg + self._rng.uniform(0.3, 1.5))
         self._window_inferences = 0.0
+        avg, peak = self._onnx_ms
         return pb.EdgeDiagnostics(
             can_health=health,
             onnx_avg_ms=avg,

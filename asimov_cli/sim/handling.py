@@ -1,17 +1,8 @@
 """The mode state machine and what each decoded command does to it.
 
 Modes are decoded by name (`mode_from_command`), never by number: the command
-enum and the telemetry enum number them differently.
-
-Trajectories: a `full` trajectory is a list of instantaneous PD targets, each
-held for its `duration` (seconds) and then replaced by the next; the last one
-is held until the mode changes or STAND is sent again. The robot does not
-interpolate, so the joints jump toward each target at the PD tracking rate.
-Applied in STAND; in MOVE only an `upper_only` trajectory is applied (the
-policy owns the legs); never in DAMP. Targets outside a published joint limit
-are clamped to it, a segment without exactly 25 finite positions rejects the
-whole request, and `kp`/`kd` are recorded but not simulated. Stored
-trajectories (`id`) are recorded and ignored: the simulator stores none.
+enum and the telemetry enum number them differently. `SimRobot`'s docstring
+states the rules; trajectory schedules and sessions are in `sim.trajectory`.
 
 Velocities outside the published ranges are clamped to them, as a firmware
 limit would; non-finite velocities are ignored.
@@ -21,18 +12,28 @@ from __future__ import annotations
 
 import math
 import random
+from dataclasses import dataclass
 
 from asimov_cli.model.alerts import MOTOR_OVERTEMP
-from asimov_cli.model.joints import DEFAULT_LIMITS, JOINT_COUNT, JOINT_NAMES
 from asimov_cli.model.modes import RobotMode, mode_from_command
 from asimov_cli.sim.body import Body, Velocity
-from asimov_cli.sim.config import ARM_HOLD_S, SimConfig
+from asimov_cli.sim.config import ARM_HOLD_S, STAND_RAMP_S, UPRIGHT_GRAVITY_Z, SimConfig
 from asimov_cli.sim.gait import STAND_POSE
 from asimov_cli.sim.thermal import Thermal
+from asimov_cli.sim.trajectory import Schedule, TrajectorySession, schedule_from
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 Outcome = tuple[bool, str]
+
+
+@dataclass(frozen=True)
+class AutoDamp:
+    """A DAMP the firmware chose by itself: when (link and sim seconds) and why."""
+
+    link_s: float
+    sim_s: float
+    reason: str
 
 
 def _clamp(value: float, limit: float) -> float:
@@ -40,35 +41,39 @@ def _clamp(value: float, limit: float) -> float:
 
 
 class ModeMachine:
-    """DAMP/STAND/MOVE, arming, and the effect of each command (base of SimRobot)."""
+    """DAMP/STAND/MOVE, arming, the STAND ramp and trajectory sessions (base of SimRobot)."""
 
     config: SimConfig
     body: Body
     thermal: Thermal
     world_rng: random.Random
     sim_time: float
+    auto_damps: list[AutoDamp]
     _mode: RobotMode
     _ramp_elapsed: float | None
     _upright_s: float
     _velocity: Velocity
     _last_velocity_link_s: float
-    _targets: list[float]
-    _trajectory: list[tuple[float, list[float], bool]]
-    _trajectory_start: float
-    _collapse_from_move: bool
+    _session: TrajectorySession | None
+    _overlay: tuple[Schedule, float] | None
+    _collapse_is_fall: bool
     _fall_direction: float
-    _fall_alert_us: int | None
 
     # ---------------------------------------------------------------- state
     @property
     def mode(self) -> RobotMode:
-        """The mode telemetry reports (DAMP during the STAND ramp)."""
+        """The mode telemetry reports (STAND from the start of the STAND ramp)."""
         return self._mode
 
     @property
     def ramping(self) -> bool:
-        """True during the STAND ramp out of DAMP."""
+        """True during a STAND ramp (out of DAMP or MOVE) toward the stand pose."""
         return self._ramp_elapsed is not None
+
+    @property
+    def in_trajectory_session(self) -> bool:
+        """True in MOVE/TRAJECTORY, False in MOVE/POLICY and the other modes."""
+        return self._session is not None
 
     @property
     def armed(self) -> bool:
@@ -81,18 +86,41 @@ class ModeMachine:
         return self.sim_time / self.config.time_scale
 
     @property
+    def session_time_left(self) -> float | None:
+        """Link seconds until the trajectory session times out; None outside one."""
+        if self._session is None:
+            return None
+        return self._session.time_left(self.link_time)
+
+    @property
     def walking_velocity(self) -> Velocity:
-        """The velocity the policy tracks now (zero outside MOVE or after the watchdog)."""
-        if self._mode is not RobotMode.MOVE:
+        """The velocity the policy tracks now (zero outside MOVE/POLICY or after the watchdog)."""
+        if self._mode is not RobotMode.MOVE or self._session is not None:
             return Velocity()
         if self.link_time - self._last_velocity_link_s > self.config.velocity_timeout_s:
             return Velocity()
         return self._velocity
 
-    @property
-    def fall_detected(self) -> bool:
-        """True while FALL_DETECTED is set."""
-        return self._fall_alert_us is not None
+    def _targets(self) -> list[float]:
+        """PD targets of the posture in effect (STAND pose, policy pose, or the session's)."""
+        if self._session is not None:
+            return self._session.targets(self.sim_time)
+        if self._overlay is not None:
+            schedule, started = self._overlay
+            return schedule.overlay(STAND_POSE, self.sim_time - started)
+        return list(STAND_POSE)
+
+    def _upright(self) -> bool:
+        return self.body.gravity()[2] < UPRIGHT_GRAVITY_Z
+
+    def _ramp_progress(self, h: float) -> float:
+        """Advance the STAND ramp by `h` sim seconds; its progress 0..1 (1 ends it)."""
+        assert self._ramp_elapsed is not None
+        self._ramp_elapsed += h
+        progress = min(1.0, self._ramp_elapsed / STAND_RAMP_S)
+        if progress >= 1.0:
+            self._ramp_elapsed = None
+        return progress
 
     # ------------------------------------------------------------- commands
     def _dispatch(self, command: pb.CloudCommand) -> Outcome:
@@ -111,6 +139,8 @@ class ModeMachine:
             return False, "ignored: non-finite velocity"
         if self._mode is RobotMode.DAMP:
             return False, "ignored: velocity in DAMP"
+        if self._session is not None:
+            return False, "ignored: velocity during a trajectory session (send STAND first)"
         if self._mode is RobotMode.STAND and not self.armed:
             return False, "ignored: velocity before the robot is armed"
         clamped = Velocity(
@@ -119,7 +149,7 @@ class ModeMachine:
         )  # fmt: skip
         if self._mode is RobotMode.STAND:
             self._mode = RobotMode.MOVE
-            self._trajectory = [seg for seg in self._trajectory if seg[2]]
+            self._ramp_elapsed = None  # the ramp is advisory: the policy takes over
         self._velocity = clamped
         self._last_velocity_link_s = self.link_time
         changed = (clamped.vx, clamped.vy, clamped.vyaw) != values
@@ -134,55 +164,53 @@ class ModeMachine:
             return False, f"ignored: unknown mode number {value}"
         if self.thermal.has(MOTOR_OVERTEMP):
             return False, "refused: a motor is over temperature"
-        self._trajectory = []
-        self._targets = list(STAND_POSE)
-        if self._mode is RobotMode.DAMP:
-            if self._ramp_elapsed is not None:
-                return True, "STAND ramp already running"
-            self._ramp_elapsed = 0.0
-            self.body.begin_rise()
-            return True, "STAND ramp started"
+        if self._mode is RobotMode.STAND:
+            return True, "STAND ramp already running" if self.ramping else "already in STAND"
         self._mode = RobotMode.STAND
+        self._session = None
+        self._overlay = None
         self._velocity = Velocity()
-        return True, ""
+        self._ramp_elapsed = 0.0
+        self.body.begin_rise()
+        return True, "STAND ramp started"
 
-    def _enter_damp(self) -> None:
-        if self._mode is RobotMode.MOVE:
-            self._collapse_from_move = True
+    def _enter_damp(self, reason: str | None = None) -> None:
+        """DAMP now; `reason` is given when the firmware chose it (an auto-DAMP)."""
+        if self._mode is RobotMode.MOVE and self._upright():
+            self._collapse_is_fall = True
+        if reason is not None:
+            self.auto_damps.append(AutoDamp(self.link_time, self.sim_time, reason))
         self._fall_direction = self.world_rng.uniform(-math.pi, math.pi)
         self._mode = RobotMode.DAMP
         self._ramp_elapsed = None
         self._velocity = Velocity()
-        self._trajectory = []
+        self._session = None
+        self._overlay = None
         self._upright_s = 0.0
 
+    def _expire_session(self) -> None:
+        """Auto-DAMP once the trajectory session has gone without packets for too long."""
+        left = self.session_time_left
+        if left is not None and left <= 1e-9:
+            self._enter_damp("trajectory session timeout")
+
     def _on_trajectory(self, request: pb.TrajectoryRequest) -> Outcome:
-        source = request.WhichOneof("source")
-        if source == "id":
+        if request.WhichOneof("source") == "id":
             return False, f"ignored: stored trajectory {request.id!r} (the simulator has none)"
-        segments = list(request.full.segments) if source == "full" else []
-        if not segments:
-            return False, "ignored: trajectory without segments"
-        for k, segment in enumerate(segments):
-            if len(segment.positions) != JOINT_COUNT:
-                return False, f"rejected: segment {k} has {len(segment.positions)} positions"
-            if not all(math.isfinite(p) for p in segment.positions):
-                return False, f"rejected: segment {k} has a non-finite position"
-        if self._mode is RobotMode.DAMP:
-            return False, "ignored: trajectory in DAMP"
-        if self._mode is RobotMode.MOVE and not request.upper_only:
-            return False, "ignored: full-body trajectory in MOVE (the policy owns the legs)"
-        schedule, start, clamped = [], 0.0, False
-        for segment in segments:
-            positions = []
-            for name, value in zip(JOINT_NAMES, segment.positions, strict=True):
-                limit = DEFAULT_LIMITS[name]
-                bounded = value if limit is None else max(limit.low, min(limit.high, value))
-                clamped = clamped or bounded != value
-                positions.append(bounded)
-            schedule.append((start, positions, request.upper_only))
-            duration = segment.duration
-            start += duration if math.isfinite(duration) and duration > 0 else 0.0
-        self._trajectory = schedule
-        self._trajectory_start = self.sim_time
-        return True, "clamped to the joint limits" if clamped else ""
+        schedule = schedule_from(request)
+        if isinstance(schedule, str):
+            return False, schedule
+        note = "clamped to the joint limits" if schedule.clamped else ""
+        if self._mode is RobotMode.MOVE and self._session is None:
+            if not schedule.upper_only:
+                return False, "ignored: full-body trajectory in MOVE (the policy owns the legs)"
+            self._overlay = (schedule, self.sim_time)
+            return True, note
+        if self._session is None:
+            # From STAND or straight from DAMP: PD engages on this first packet.
+            self._session = TrajectorySession(self.body.pos)
+            self._mode = RobotMode.MOVE
+            self._ramp_elapsed = None
+            self._velocity = Velocity()
+        self._session.replace(schedule, self.sim_time, self.link_time)
+        return True, note

@@ -16,19 +16,13 @@ from asimov_cli.model.alerts import (
 from asimov_cli.model.joints import JOINT_COUNT
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.sim.body import Body, Velocity
-from asimov_cli.sim.config import (
-    ARM_HOLD_S,
-    FALLEN_GRAVITY_Z,
-    STAND_RAMP_S,
-    UPRIGHT_GRAVITY_Z,
-    SimConfig,
-)
+from asimov_cli.sim.config import ARM_HOLD_S, FALLEN_GRAVITY_Z, UPRIGHT_GRAVITY_Z, SimConfig
 from asimov_cli.sim.events import EdgeEvents
-from asimov_cli.sim.gait import STAND_POSE
-from asimov_cli.sim.handling import ModeMachine
+from asimov_cli.sim.handling import AutoDamp, ModeMachine
 from asimov_cli.sim.record import ReceivedCommand
 from asimov_cli.sim.telemetry import TelemetryBuilder
-from asimov_cli.sim.thermal import Thermal
+from asimov_cli.sim.thermal import ActiveAlert, Thermal
+from asimov_cli.sim.trajectory import Schedule, TrajectorySession
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
@@ -42,17 +36,41 @@ class SimRobot(ModeMachine):
     (sim seconds), read it with `make_telemetry()` / `telemetry_frame()` and
     collect system events with `pop_events()`. Everything random comes from
     generators seeded by `config.seed`, so the same seed and the same calls give
-    the same bytes; pass `clock_us` to make the wall-clock timestamps repeatable too.
+    the same bytes; pass `clock_us` to make the wall-clock timestamps repeatable
+    too. `commands` records every decoded packet as it arrived (`ReceivedCommand`),
+    applied or not; `auto_damps` every DAMP the firmware chose by itself.
 
-    Modes (facts §3): STAND in DAMP starts a `STAND_RAMP_S` ramp (telemetry
-    still says DAMP) that ends in STAND. The robot is armed once upright
-    (gravity z < -0.87) for `ARM_HOLD_S` in STAND. A velocity in armed STAND
-    enters MOVE; in DAMP or un-armed STAND it is ignored. STAND from MOVE
-    stands still; DAMP from anywhere goes limp, and a standing body collapses.
-    A collapse from MOVE is a fall: FALL_DETECTED is set once gravity z rises
-    above -0.5 and clears when the robot is upright again.
-    The STAND ramp brings a lying robot upright too, as if a handler lifted
-    it, so a simulated session can always stand again after DAMP.
+    The rules follow the maker's "Robot Control" page (facts §3):
+
+    - STAND from DAMP or MOVE: telemetry reports STAND at once, and the joints
+      ramp on a straight line from where they are to the stand pose over
+      `STAND_RAMP_S` sim seconds (`ramping` is True meanwhile). A lying body is
+      brought upright during the ramp, as if a handler lifted it, so a
+      simulated session can always stand again. STAND in STAND changes nothing
+      (the joints are at, or ramping to, the stand pose). STAND is refused
+      while any motor has MOTOR_OVERTEMP.
+    - Arming: the robot is armed once upright (gravity z < -0.87) for
+      `ARM_HOLD_S` sim seconds outside DAMP; after a ramp from DAMP that is
+      about 1.8 s in. A velocity in armed STAND enters MOVE/POLICY at once (the
+      ramp is advisory and ends); in DAMP or un-armed STAND it is ignored.
+    - MOVE/POLICY walks at the last velocity. A full-body trajectory is
+      ignored; an `upper_only` one drives the arms, waist and neck while the
+      policy keeps the legs.
+    - MOVE/TRAJECTORY: a `full` TrajectoryRequest in STAND, or straight in DAMP,
+      starts a trajectory session (telemetry reports MOVE, `in_trajectory_session`).
+      PD engages on the first packet: from DAMP the joints are driven at once
+      even though the body lies limp, and it does not stand up by itself; there
+      is no balance. Each request replaces the schedule (see `sim.trajectory`).
+      A velocity during a session is ignored (the simulator's choice: the page
+      names no trajectory-to-policy switch; send STAND first). When no
+      trajectory packet has arrived for `SESSION_TIMEOUT_S` (200 ms) of link
+      time, the robot auto-DAMPs; `step` splits itself at that instant, so the
+      DAMP happens exactly 200 ms after the last packet whatever the step size.
+    - DAMP from anywhere goes limp, and a standing body collapses. A collapse
+      from MOVE (policy or trajectory) of a body that was upright is a fall:
+      FALL_DETECTED is set once gravity z rises above -0.5 and clears when the
+      robot is upright again. A robot that was lying already does not fall.
+    - Stored trajectories (`id`) are recorded and ignored: the simulator has none.
 
     Velocity watchdog: the vendor SDK re-sends a held velocity at 10 Hz, so in
     MOVE a velocity older than `config.velocity_timeout_s` link seconds is
@@ -61,8 +79,8 @@ class SimRobot(ModeMachine):
 
     Overtemperature: when MOTOR_OVERTEMP is set in STAND or MOVE the firmware
     safety layer forces DAMP and sets error_flags bit 0 (DAMP latched) with the
-    alert's bit; both bits stay until restart (a new SimRobot). STAND is refused
-    while any motor still has MOTOR_OVERTEMP (until it cools below 70 °C).
+    alert's bit; both bits stay until restart (a new SimRobot). `hot_joint`
+    in the config starts one motor hot, so this can happen on the first frame.
     """
 
     def __init__(
@@ -74,11 +92,18 @@ class SimRobot(ModeMachine):
         self.world_rng = random.Random(f"{seed}:world")
         self.sim_time = 0.0
         self.commands: list[ReceivedCommand] = []
+        self.auto_damps: list[AutoDamp] = []
         self.undecodable = 0
         self.error_flags = 0
         start = self.config.start_mode
         self.body = Body(lying=start is RobotMode.DAMP)
-        self.thermal = Thermal(self.config.ambient_c, JOINT_COUNT, random.Random(f"{seed}:heat"))
+        hot = self.config.hot_joint
+        self.thermal = Thermal(
+            self.config.ambient_c,
+            JOINT_COUNT,
+            random.Random(f"{seed}:heat"),
+            None if hot is None else (hot, self.config.hot_joint_c),
+        )
         self.events = EdgeEvents(self.config, random.Random(f"{seed}:events"), clock_us)
         self.telemetry = TelemetryBuilder(self, random.Random(f"{seed}:noise"))
         self._drop_rng = random.Random(f"{seed}:drop")
@@ -88,12 +113,12 @@ class SimRobot(ModeMachine):
         self._upright_s = ARM_HOLD_S if self.config.armed else 0.0
         self._velocity = Velocity()
         self._last_velocity_link_s = -math.inf
-        self._targets = list(STAND_POSE)
-        self._trajectory: list[tuple[float, list[float], bool]] = []
-        self._trajectory_start = 0.0
-        self._collapse_from_move = False
+        self._session: TrajectorySession | None = None
+        self._overlay: tuple[Schedule, float] | None = None
+        self._collapse_is_fall = False
         self._fall_direction = 0.0
         self._fall_alert_us: int | None = None
+        self._on_new_alerts(self.thermal.check(self.fw_time_us))
 
     @property
     def fw_time_us(self) -> int:
@@ -125,9 +150,24 @@ class SimRobot(ModeMachine):
 
     # ----------------------------------------------------------------- time
     def step(self, dt_s: float) -> None:
-        """Advance the robot by `dt_s` sim seconds (in sub-steps of at most 20 ms)."""
+        """Advance the robot by `dt_s` sim seconds (in sub-steps of at most 20 ms).
+
+        A trajectory session that times out within the step ends at its exact
+        deadline: the step is split there, so the auto-DAMP is not late by up to
+        a step (`SimRunner` steps at telemetry rate, on every command, and at
+        a session's deadline).
+        """
         if dt_s <= 0:
             return
+        left = self.session_time_left
+        if left is not None and 0 < left * self.config.time_scale < dt_s:
+            until = left * self.config.time_scale
+            self._advance(until)
+            self._advance(dt_s - until)
+        else:
+            self._advance(dt_s)
+
+    def _advance(self, dt_s: float) -> None:
         steps = max(1, math.ceil(dt_s / MAX_SUBSTEP_S - 1e-9))
         for _ in range(steps):
             self._substep(dt_s / steps)
@@ -136,52 +176,38 @@ class SimRobot(ModeMachine):
         self.sim_time += h
         body = self.body
         if self._mode is RobotMode.DAMP:
-            if self._ramp_elapsed is not None:
-                self._ramp_elapsed += h
-                progress = min(1.0, self._ramp_elapsed / STAND_RAMP_S)
-                body.rise(h, progress)
-                if progress >= 1.0:
-                    self._ramp_elapsed = None
-                    self._mode = RobotMode.STAND
-                    self._upright_s = 0.0
-            else:
-                body.limp(h, self._fall_direction)
+            body.limp(h, self._fall_direction)
+        elif self._ramp_elapsed is not None:
+            body.rise(h, self._ramp_progress(h))
+        elif self._session is not None:
+            body.drive(h, self._targets(), self._fall_direction)
         else:
-            body.hold(h, self._current_targets(), self.walking_velocity)
-            upright = body.gravity()[2] < UPRIGHT_GRAVITY_Z
-            self._upright_s = self._upright_s + h if upright else 0.0
-        for alert in self.thermal.step(h, body.current, self.fw_time_us):
+            body.hold(h, self._targets(), self.walking_velocity)
+        if self._mode is not RobotMode.DAMP:
+            self._upright_s = self._upright_s + h if self._upright() else 0.0
+        self._on_new_alerts(self.thermal.step(h, body.current, self.fw_time_us))
+        self._expire_session()
+        self._update_fall()
+        policy_running = self._mode is RobotMode.MOVE and self._session is None
+        self.events.step(h, self.sim_time, self.link_time, policy_running)
+
+    def _on_new_alerts(self, raised: list[ActiveAlert]) -> None:
+        for alert in raised:
             if alert.rule.severity is Severity.CRITICAL:
                 self.error_flags |= error_flag_for_alert(alert.rule.alert_id)
             if alert.rule.alert_id == MOTOR_OVERTEMP and self._mode is not RobotMode.DAMP:
                 self.error_flags |= DAMP_LATCHED_FLAG
-                self._enter_damp()
-        self._update_fall()
-        self.events.step(h, self.sim_time, self.link_time, self._mode is RobotMode.MOVE)
+                self._enter_damp(f"motor {alert.source_id} over temperature")
 
     def _update_fall(self) -> None:
         gravity_z = self.body.gravity()[2]
         if self._fall_alert_us is None:
-            if self._collapse_from_move and gravity_z > FALLEN_GRAVITY_Z:
+            if self._collapse_is_fall and gravity_z > FALLEN_GRAVITY_Z:
                 self._fall_alert_us = self.fw_time_us
                 self.error_flags |= error_flag_for_alert(FALL_DETECTED)
         elif gravity_z < UPRIGHT_GRAVITY_Z:
             self._fall_alert_us = None
-            self._collapse_from_move = False
-
-    def _current_targets(self) -> list[float]:
-        if not self._trajectory:
-            return self._targets
-        elapsed = self.sim_time - self._trajectory_start
-        active = self._trajectory[0]
-        for segment in self._trajectory:
-            if segment[0] <= elapsed:
-                active = segment
-        _, positions, upper_only = active
-        targets = list(STAND_POSE)
-        first = 12 if upper_only else 0
-        targets[first:] = positions[first:]
-        return targets
+            self._collapse_is_fall = False
 
     # ------------------------------------------------------------ telemetry
     def make_telemetry(self) -> pb.EdgeTelemetry:

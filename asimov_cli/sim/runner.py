@@ -1,10 +1,16 @@
 """`SimRunner`: runs a `SimRobot` in real time over a `RobotEndpoint`.
 
 One task ticks at `telemetry_hz` of *real* time, so the link carries the load
-a real robot puts on it whatever the `time_scale`; each tick advances the
-physics by the real time that passed times `time_scale` and publishes one
-frame. A second task sends system events as soon as they are due (a command's
+a real robot puts on it whatever the `time_scale`, and publishes one frame per
+tick. A second task sends system events as soon as they are due (a command's
 controller event goes out at once, not at the next tick).
+
+The physics is advanced by the real time that passed times `time_scale`
+whenever something happens: at each tick, before each command is handled (so
+the robot's link clock stamps the packet when it really arrived), and at the
+instant a trajectory session would time out, even between ticks. So a session
+auto-DAMPs 200 ms after its last packet (plus the event loop's wake-up
+latency), not at the next 10 Hz tick; the next frame reports it.
 """
 
 from __future__ import annotations
@@ -49,6 +55,7 @@ class SimRunner:
         self._tasks: list[asyncio.Task[None]] = []
         self._wake = asyncio.Event()
         self._started_at: float | None = None
+        self._stepped_at = 0.0
         self._stopped = asyncio.Event()
         self.failure: BaseException | None = None
 
@@ -59,7 +66,7 @@ class SimRunner:
             return
         await self.endpoint.open(self._on_command)
         self._stopped.clear()
-        self._started_at = asyncio.get_running_loop().time()
+        self._started_at = self._stepped_at = asyncio.get_running_loop().time()
         self._tasks = [
             asyncio.create_task(self._tick_loop(), name="sim-telemetry"),
             asyncio.create_task(self._event_loop(), name="sim-events"),
@@ -71,8 +78,11 @@ class SimRunner:
         # A crashed loop must not leave a robot that silently stopped talking.
         if task.cancelled() or task.exception() is None:
             return
-        self.failure = task.exception()
-        log.error("the simulated robot stopped: %s: %s", type(self.failure).__name__, self.failure)
+        self._fail(task.exception())
+
+    def _fail(self, error: BaseException | None) -> None:
+        self.failure = error
+        log.error("the simulated robot stopped: %s: %s", type(error).__name__, error)
         self._stopped.set()
 
     async def stop(self) -> None:
@@ -131,7 +141,20 @@ class SimRunner:
         return asyncio.get_running_loop().time() - self._started_at >= limit
 
     # ---------------------------------------------------------------- tasks
+    def _advance(self) -> None:
+        """Bring the robot's clocks up to now."""
+        now = asyncio.get_running_loop().time()
+        self.robot.step((now - self._stepped_at) * self.robot.config.time_scale)
+        self._stepped_at = now
+
     def _on_command(self, payload: bytes, received_us: int) -> None:
+        if self.failure is not None:
+            return
+        try:
+            self._advance()
+        except Exception as exc:  # as a crashed tick would: stop, do not half-handle
+            self._fail(exc)
+            return
         record = self.robot.handle_command(payload, received_us)
         if record is not None and self.on_received is not None:
             self.on_received(record)
@@ -139,30 +162,34 @@ class SimRunner:
 
     async def _tick_loop(self) -> None:
         loop = asyncio.get_running_loop()
-        config = self.robot.config
-        period = 1.0 / config.telemetry_hz
-        last = loop.time()
-        deadline = last
+        period = 1.0 / self.robot.config.telemetry_hz
+        deadline = loop.time()
         while True:
             deadline += period
             now = loop.time()
             if deadline < now:  # fell behind (a busy machine): do not try to catch up
                 deadline = now
-            await asyncio.sleep(deadline - now)
-            now = loop.time()
-            self.robot.step((now - last) * config.time_scale)
-            last = now
-            payload = self.robot.telemetry_frame()
-            if self.telemetry_paused:
-                pass
-            elif payload is None:
-                self.frames_dropped += 1
-            elif self.endpoint.push_telemetry(payload):
-                self.frames_pushed += 1
-            else:
-                self.frames_refused += 1
-            if self.robot.events.pending:
-                self._wake.set()
+            while now < deadline:
+                # Wake early for a trajectory session's timeout, so the DAMP is on time.
+                left = self.robot.session_time_left
+                wake = deadline if left is None else min(deadline, self._stepped_at + left)
+                await asyncio.sleep(max(0.0, wake - now))
+                self._advance()
+                now = loop.time()
+            self._publish()
+
+    def _publish(self) -> None:
+        payload = self.robot.telemetry_frame()
+        if self.telemetry_paused:
+            pass
+        elif payload is None:
+            self.frames_dropped += 1
+        elif self.endpoint.push_telemetry(payload):
+            self.frames_pushed += 1
+        else:
+            self.frames_refused += 1
+        if self.robot.events.pending:
+            self._wake.set()
 
     async def _event_loop(self) -> None:
         while True:

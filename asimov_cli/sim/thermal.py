@@ -76,12 +76,25 @@ class ActiveAlert:
 class Thermal:
     """Temperatures of the 25 motors and the alerts they raise."""
 
-    def __init__(self, ambient_c: float, count: int, rng: random.Random) -> None:
+    def __init__(
+        self,
+        ambient_c: float,
+        count: int,
+        rng: random.Random,
+        hot: tuple[int, float] | None = None,
+    ) -> None:
         self.ambient_c = ambient_c
         # Motors differ a little in how well they shed heat and where they start.
         self.heat_factor = [rng.uniform(0.9, 1.1) for _ in range(count)]
         self.temps = [ambient_c + rng.uniform(0.0, 1.5) for _ in range(count)]
+        if hot is not None:
+            motor, temp_c = hot
+            self.temps[motor] = temp_c
         self.active: dict[tuple[int, int], ActiveAlert] = {}
+
+    def check(self, fw_now_us: int) -> list[ActiveAlert]:
+        """Evaluate the alerts at the temperatures now; return the ones newly set."""
+        return self._update_alerts(fw_now_us)
 
     def step(self, dt: float, currents: Sequence[float], fw_now_us: int) -> list[ActiveAlert]:
         """Advance `dt` s with these currents; return the alerts that were newly set."""

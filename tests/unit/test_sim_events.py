@@ -8,6 +8,7 @@ from asimov_protocol.v1 import edge_cloud_pb2 as vendor
 
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.sim import SimConfig, SimRobot
+from asimov_cli.sim.events import ONNX_WARMUP_RUNS
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
@@ -45,19 +46,30 @@ def test_diagnostics_every_second_with_growing_can_counters() -> None:
     assert all(b.frames_received <= b.frames_sent for b in last.can_health)
 
 
+def test_a_fresh_standing_robot_reports_its_onnx_warm_up() -> None:
+    sim = SimRobot(SimConfig())
+    first, second = (e.diagnostics for e in of_kind(run(sim, 2.05), "diagnostics"))
+    assert first.onnx_count == second.onnx_count == ONNX_WARMUP_RUNS  # no network in STAND
+    assert 2.0 < first.onnx_avg_ms < first.onnx_max_ms < 20.0
+    assert (second.onnx_avg_ms, second.onnx_max_ms) == (first.onnx_avg_ms, first.onnx_max_ms)
+
+
 def test_onnx_count_grows_only_while_the_policy_runs() -> None:
     sim = SimRobot(SimConfig())
-    standing = of_kind(run(sim, 2.05), "diagnostics")[-1].diagnostics
-    assert standing.onnx_count == 0 and standing.onnx_avg_ms == 0.0
+    run(sim, 2.05)
     events = []
     for _ in range(20):
         send(sim, codec.velocity(vx=0.3))
         sim.step(0.1)
         events += sim.pop_events()
     walking = of_kind(events, "diagnostics")[-1].diagnostics
-    assert 50 <= walking.onnx_count <= 100  # 50 Hz while in MOVE
-    assert 0 < walking.onnx_avg_ms <= walking.onnx_max_ms
+    assert 50 <= walking.onnx_count - ONNX_WARMUP_RUNS <= 100  # 50 Hz while in MOVE/POLICY
+    assert 2.0 <= walking.onnx_avg_ms <= walking.onnx_max_ms < 5.0
     assert sim.mode is RobotMode.MOVE
+    send(sim, codec.mode("STAND"))
+    before, after = (e.diagnostics for e in of_kind(run(sim, 2.05), "diagnostics"))
+    assert after.onnx_count == before.onnx_count  # stopped with the policy
+    assert (after.onnx_avg_ms, after.onnx_max_ms) == (before.onnx_avg_ms, before.onnx_max_ms)
 
 
 def test_controller_acquired_on_first_command_and_times_out() -> None:

@@ -81,32 +81,55 @@ def test_velocity_before_arming_is_ignored_and_accepted_after_the_hold() -> None
     assert sim.mode is RobotMode.MOVE
 
 
-def test_stand_from_damp_ramps_while_reporting_damp_then_stands() -> None:
+def test_stand_from_damp_reports_stand_at_once_and_ramps_for_two_seconds() -> None:
     sim, wire = robot(start_mode=RobotMode.DAMP)
     sim.step(2.0)
     lying = stand_distance(sim)
     assert sim.body.gravity()[2] > -0.5  # lying down
-    assert wire.send(codec.mode("STAND")).applied
-    sim.step(0.5)
-    assert fw_mode(sim) == "FW_MODE_DAMP" and sim.ramping
-    assert 0.0 < stand_distance(sim) < lying  # on the way to the stand pose
-    sim.step(0.6)
-    assert fw_mode(sim) == "FW_MODE_STAND"
-    assert stand_distance(sim) < 0.02
+    record = wire.send(codec.mode("STAND"))
+    assert record.applied and record.mode_after is RobotMode.STAND
+    assert fw_mode(sim) == "FW_MODE_STAND" and sim.ramping
+    sim.step(1.0)
+    assert fw_mode(sim) == "FW_MODE_STAND" and sim.ramping
+    assert 0.3 * lying < stand_distance(sim) < 0.7 * lying  # half-way, on a straight line
+    assert not wire.send(codec.velocity(vx=0.3)).applied  # not upright for 0.5 s yet
+    sim.step(0.95)
+    assert sim.ramping
+    sim.step(0.1)
+    assert not sim.ramping and stand_distance(sim) < 0.02
     assert sim.make_telemetry().imu_gravity[2] < -0.87
-    assert not sim.armed  # the arming hold starts once it stands
-    assert not wire.send(codec.velocity(vx=0.3)).applied
-    sim.step(0.6)
-    assert sim.armed and wire.send(codec.velocity(vx=0.3)).applied
+    assert sim.armed  # upright since ~1.3 s into the ramp
+    assert wire.send(codec.velocity(vx=0.3)).applied
 
 
-def test_stand_from_move_returns_to_stand_still_armed() -> None:
+def test_velocity_once_armed_during_the_ramp_ends_it_and_walks() -> None:
+    sim, wire = robot(start_mode=RobotMode.DAMP)
+    wire.send(codec.mode("STAND"))
+    sim.step(1.9)
+    assert sim.ramping and sim.armed  # the ramp is advisory (facts §3)
+    record = wire.send(codec.velocity(vx=0.3))
+    assert record.applied and record.mode_after is RobotMode.MOVE and not sim.ramping
+
+
+def test_stand_from_move_ramps_back_to_the_stand_pose_still_armed() -> None:
     sim, wire = robot()
     wire.walk(1.0, vx=0.5)
-    assert wire.send(codec.mode("STAND")).mode_after is RobotMode.STAND
-    sim.step(1.0)
+    assert stand_distance(sim) > 0.05  # mid-stride
+    record = wire.send(codec.mode("STAND"))
+    assert record.mode_after is RobotMode.STAND and "ramp" in record.note
+    assert fw_mode(sim) == "FW_MODE_STAND" and sim.ramping and sim.armed
+    sim.step(2.05)
+    assert not sim.ramping and stand_distance(sim) < 0.02
     assert fw_mode(sim) == "FW_MODE_STAND" and sim.armed
     assert sim.body.walk.speed < 0.05
+
+
+def test_stand_in_stand_changes_nothing() -> None:
+    sim, wire = robot()
+    record = wire.send(codec.mode("STAND"))
+    assert record.applied and record.note == "already in STAND" and not sim.ramping
+    sim.step(0.5)
+    assert stand_distance(sim) < 0.01 and sim.armed
 
 
 def test_damp_from_stand_collapses_without_a_fall_alert() -> None:
@@ -131,7 +154,7 @@ def test_damp_from_move_is_a_detected_fall() -> None:
     assert frame.error_flags == 1 << (1 + 7)
     # Standing it up again clears the alert but not the sticky bit.
     wire.send(codec.mode("STAND"))
-    sim.step(1.5)
+    sim.step(2.0)
     frame = sim.make_telemetry()
     assert not frame.active_alerts and frame.error_flags == 1 << 8
 

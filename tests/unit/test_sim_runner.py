@@ -8,8 +8,10 @@ from collections.abc import Callable
 
 import pytest
 
+from asimov_cli.model.alerts import FALL_DETECTED
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.sim import SimConfig, SimRobot, SimRunner
+from asimov_cli.sim.gait import STAND_POSE
 from asimov_cli.transports.inprocess import InProcessLink
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -35,6 +37,12 @@ class Sink:
 
     def on_link_lost(self, error: Exception) -> None:
         raise AssertionError(f"link lost: {error}")
+
+    def on_link_interrupted(self, reason: str) -> None:
+        raise AssertionError(f"link interrupted: {reason}")
+
+    def on_notice(self, topic: str, payload: bytes, sender: str) -> None:
+        raise AssertionError(f"a notice on a link with no other client: {topic}")
 
     async def until(self, condition: Callable[[], object], what: str) -> None:
         try:
@@ -74,6 +82,57 @@ async def test_a_command_shows_in_the_next_frame_and_its_controller_event_at_onc
         seen = len(sink.frames)
         await sink.until(lambda: len(sink.frames) > seen, "the next frame")
         assert sink.frames[seen].fw_mode == pb.FW_MODE_MOVE
+    finally:
+        await runner.stop()
+
+
+async def stream_trajectory(link: InProcessLink, seconds: float) -> None:
+    """Hold the stand pose at 50 Hz for `seconds`, as play-trajectory streams."""
+    encoder = codec.CommandEncoder()
+    request = codec.full_trajectory([codec.joint_segment(list(STAND_POSE))])
+    for _ in range(round(seconds * 50)):
+        await link.client.send_command(encoder.envelope(request).SerializeToString())
+        await asyncio.sleep(0.02)
+
+
+async def test_a_trajectory_session_auto_damps_200_ms_after_its_last_packet() -> None:
+    link, sink, runner = await connected(SimConfig())  # telemetry at 10 Hz
+    robot, loop = runner.robot, asyncio.get_running_loop()
+    arrivals: list[float] = []
+    runner.on_received = lambda record: arrivals.append(loop.time())
+    try:
+        await sink.until(lambda: sink.frames, "a frame")
+        await stream_trajectory(link, 0.6)
+        assert robot.in_trajectory_session and not robot.auto_damps
+        async with asyncio.timeout(TIMEOUT):
+            while robot.mode is RobotMode.MOVE:
+                await asyncio.sleep(0.002)
+        late = loop.time() - arrivals[-1]
+        assert 0.199 <= late <= 0.3, f"auto-DAMP {late * 1000:.0f} ms after the last packet"
+        assert [d.reason for d in robot.auto_damps] == ["trajectory session timeout"]
+        seen = len(sink.frames)
+        await sink.until(lambda: len(sink.frames) > seen, "the next frame")
+        assert sink.frames[seen].fw_mode == pb.FW_MODE_DAMP
+        assert any(f.fw_mode == pb.FW_MODE_MOVE for f in sink.frames[:seen])
+
+        def fell() -> bool:
+            return any(a.id == FALL_DETECTED for a in sink.frames[-1].active_alerts)
+
+        await sink.until(fell, "FALL_DETECTED")  # it was standing
+    finally:
+        await runner.stop()
+
+
+async def test_stand_ends_a_trajectory_session_under_the_runner_without_a_damp() -> None:
+    link, sink, runner = await connected(SimConfig(telemetry_hz=20.0))
+    try:
+        await stream_trajectory(link, 0.3)
+        encoder = codec.CommandEncoder(first_sequence=100)
+        await link.client.send_command(encoder.envelope(codec.mode("STAND")).SerializeToString())
+        await asyncio.sleep(0.5)
+        assert runner.robot.mode is RobotMode.STAND and runner.robot.ramping
+        assert not runner.robot.auto_damps
+        assert sink.frames[-1].fw_mode == pb.FW_MODE_STAND
     finally:
         await runner.stop()
 

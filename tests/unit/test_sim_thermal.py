@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.sim import SimConfig, SimRobot
 from asimov_cli.wire import codec
@@ -120,3 +122,41 @@ def test_time_scale_speeds_up_heating_per_real_second() -> None:
             walker.send(codec.velocity(vx=2.0))
     assert fast.error_flags & (1 << (1 + OVERTEMP))
     assert max(slow.thermal.temps) < 60.0 and slow.error_flags == 0
+
+
+def test_hot_joint_raises_overtemp_on_the_first_frame_and_forces_damp() -> None:
+    sim = SimRobot(SimConfig(hot_joint=3))
+    frame = sim.make_telemetry()
+    (alert,) = alerts(frame, OVERTEMP)
+    assert (alert.source_id, alert.value, alert.threshold) == (3, 85, 80)
+    assert frame.fw_mode == pb.FW_MODE_DAMP
+    assert frame.error_flags == 1 | (1 << (1 + OVERTEMP))  # DAMP latched
+    assert [d.reason for d in sim.auto_damps] == ["motor 3 over temperature"]
+    assert not Walker(sim).send(codec.mode("STAND"))  # refused while over temperature
+    temps = []
+    for _ in range(100):
+        sim.step(0.1)
+        temps.append(sim.thermal.temps[3])
+    assert temps == sorted(temps, reverse=True) and temps[-1] < 85.0  # limp: it cools
+
+
+def test_hot_joint_at_65_is_only_a_warning() -> None:
+    sim = SimRobot(SimConfig(hot_joint=20, hot_joint_c=65.0))
+    frame = sim.make_telemetry()
+    assert [(a.id, a.source_id, a.severity) for a in frame.active_alerts] == [(TEMP_HIGH, 20, 1)]
+    assert frame.fw_mode == pb.FW_MODE_STAND and frame.error_flags == 0
+
+
+@pytest.mark.parametrize(
+    ("knobs", "message"),
+    [
+        ({"hot_joint": 25}, "hot_joint must be a motor index 0..24"),
+        ({"hot_joint": -1}, "hot_joint must be a motor index 0..24"),
+        ({"hot_joint": True}, "hot_joint must be a motor index 0..24"),
+        ({"hot_joint": 3, "hot_joint_c": float("nan")}, "hot_joint_c must be within"),
+        ({"hot_joint_c": 500.0}, "hot_joint_c must be within"),
+    ],
+)
+def test_hot_joint_knobs_are_validated(knobs: dict[str, object], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        SimConfig(**knobs)  # type: ignore[arg-type]
