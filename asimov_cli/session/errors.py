@@ -6,11 +6,14 @@ reached (a mode never reported, no robot found), 4 cancelled, 130 interrupted.
 
 from __future__ import annotations
 
+import signal
+
 
 class AsimovError(Exception):
     """Base of every error shown to the user as one line on stderr."""
 
     exit_code = 1
+    quiet = False  # True: the command already told the user; only the exit code is left
 
 
 class UsageError(AsimovError):
@@ -51,3 +54,24 @@ class Cancelled(AsimovError):
     """The user declined a confirmation."""
 
     exit_code = 4
+
+
+class StoppedByPeer(AsimovError):
+    """Another asimov client in the room asked every motion to stop (`asimov stop`)."""
+
+    exit_code = 4
+
+
+class LinkInterrupted(LinkError):
+    """The link dropped or went stale during a motion; the motion ended and is not resumed."""
+
+
+class Interrupted(AsimovError):
+    """A signal ended a command after its cleanup ran; exit 128 + the signal (130 for Ctrl-C)."""
+
+    quiet = True
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        self.exit_code = 128 + signum
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")

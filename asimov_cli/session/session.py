@@ -31,6 +31,7 @@ from asimov_cli.model.state import (
     link_health,
 )
 from asimov_cli.session.errors import LinkError, NotReached
+from asimov_cli.session.notices import STOP_TOPIC, StopRequest, read_stop_notice, stop_notice
 from asimov_cli.session.transport import Transport
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -80,7 +81,8 @@ class RobotSession:
         self.lost_after = lost_after
         self._monotonic = monotonic
         self._clock_us = clock_us
-        self._encoder = codec.CommandEncoder(clock_us)
+        # Sequence numbers follow the wall clock, so a later process's command is newer.
+        self._encoder = codec.CommandEncoder(clock_us, clock_seeded=True)
         self.telemetry_stats = codec.DecodeStats()
         self.event_stats = codec.DecodeStats()
         self.latest: TelemetryFrame | None = None
@@ -90,6 +92,12 @@ class RobotSession:
         self._events = _Fanout[EventFrame](256)
         self._error: Exception | None = None
         self._state_changed = asyncio.Event()
+        # What ends a motion (see guard.MotionGuard): counted, newest kept.
+        self.stop_count = 0
+        self.last_stop: StopRequest | None = None
+        self.interruption_count = 0
+        self.last_interruption = ""
+        self._alarm = asyncio.Event()
         self._open = False
         self._closed = False
 
@@ -142,10 +150,37 @@ class RobotSession:
         self._telemetry.publish(error)
         self._events.publish(error)
         self._wake()
+        self._raise_alarm()
+
+    def on_link_interrupted(self, reason: str) -> None:
+        """The link dropped and is being re-made: count it, so a running motion ends."""
+        self.interruption_count += 1
+        self.last_interruption = reason
+        self._raise_alarm()
+
+    def on_notice(self, topic: str, payload: bytes, sender: str) -> None:
+        """A notice from another client in the room; a stop request ends running motions."""
+        if topic == STOP_TOPIC:
+            self.last_stop = read_stop_notice(payload, sender, self._monotonic())
+            self.stop_count += 1
+            self._raise_alarm()
 
     def _wake(self) -> None:
         self._state_changed.set()
         self._state_changed = asyncio.Event()
+
+    def _raise_alarm(self) -> None:
+        self._alarm.set()
+        self._alarm = asyncio.Event()
+
+    async def wait_for_alarm(self, timeout: float) -> bool:
+        """Sleep up to `timeout` s; True as soon as a stop, interruption or link loss arrives."""
+        alarm = self._alarm
+        try:
+            await asyncio.wait_for(alarm.wait(), max(0.0, timeout))
+        except TimeoutError:
+            return False
+        return True
 
     # ------------------------------------------------------------- commands
     async def send(self, body: codec.CommandBody) -> pb.CloudCommand:
@@ -168,6 +203,15 @@ class RobotSession:
     async def stop(self) -> pb.CloudCommand:
         """Send a zero velocity."""
         return await self.send(codec.zero_velocity())
+
+    async def broadcast_stop(self, sequence: int) -> bool:
+        """Tell every other asimov client in the room to stop its motion (see notices.py).
+
+        `sequence` is that of the zero velocity this client sent; False when the
+        link has no other clients to tell (the in-process simulator).
+        """
+        self._raise_if_lost()
+        return await self.transport.send_notice(STOP_TOPIC, stop_notice(sequence, self._clock_us()))
 
     # -------------------------------------------------------------- streams
     async def _stream(self, fanout: _Fanout[T]) -> AsyncIterator[T]:
@@ -205,6 +249,15 @@ class RobotSession:
         if self.latest is None:
             return None
         return self._monotonic() - self.latest.received_mono
+
+    @property
+    def is_lost(self) -> bool:
+        """True once the link is gone for good or the session closed: nothing can be sent."""
+        return self._error is not None or self._closed
+
+    def raise_if_lost(self) -> None:
+        """Raise the link's error if it was lost, or LinkError if the session is closed."""
+        self._raise_if_lost()
 
     def _raise_if_lost(self) -> None:
         if self._error is not None:

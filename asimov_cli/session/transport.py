@@ -25,6 +25,12 @@ class TransportSink(Protocol):
     def on_link_lost(self, error: Exception) -> None:
         """The link is gone for good (e.g. the robot left and did not return)."""
 
+    def on_link_interrupted(self, reason: str) -> None:
+        """The link dropped and is being re-made (e.g. the SDK reconnecting): motion must end."""
+
+    def on_notice(self, topic: str, payload: bytes, sender: str) -> None:
+        """A room-wide notice from another client (not the robot), e.g. a stop request."""
+
 
 class Transport(abc.ABC):
     """The client side of a link to one robot."""
@@ -40,6 +46,15 @@ class Transport(abc.ABC):
     @abc.abstractmethod
     async def close(self) -> None:
         """Disconnect; safe to call twice and after a failed open."""
+
+    async def send_notice(self, topic: str, payload: bytes) -> bool:
+        """Send a reliable notice to every other client in the room; False when there are none.
+
+        The robot ignores notices: they are for asimov's own clients (`asimov stop`).
+        A link that joins only this client to the robot (the in-process one) has no
+        one else to tell.
+        """
+        return False
 
     @property
     @abc.abstractmethod

@@ -28,6 +28,7 @@ from asimov_cli.session.errors import (
     RobotNotFound,
     UsageError,
 )
+from asimov_cli.session.notices import MAX_NOTICE_BYTES, STOP_TOPIC
 from asimov_cli.session.transport import Transport, TransportSink
 from asimov_cli.transports.livekit_connect import (
     COMMANDS_TOPIC,
@@ -97,6 +98,7 @@ class LiveKitTransport(Transport):
         room.on("data_track_published", self._on_data_track_published)
         room.on("data_received", self._on_data_received)
         room.on("disconnected", self._on_disconnected)
+        room.on("reconnecting", self._on_reconnecting)
         try:
             await connect_room(room, self.url, self._token, self.connect_timeout)
             if not room.local_participant.permissions.can_publish_data:
@@ -171,6 +173,24 @@ class LiveKitTransport(Transport):
         except PublishDataError as exc:
             raise LinkError(f"sending a command to robot {robot} failed: {exc.message}") from None
 
+    async def send_notice(self, topic: str, payload: bytes) -> bool:
+        """Publish a reliable notice to everyone in the room (the robot ignores its topic)."""
+        if len(payload) > MAX_NOTICE_BYTES:
+            raise UsageError(f"a notice is at most {MAX_NOTICE_BYTES} bytes, got {len(payload)}")
+        room = self._room
+        if room is None or not room.isconnected():
+            raise LinkError(f"not connected to {self.description}")
+        try:
+            async with asyncio.timeout(self.connect_timeout):
+                await room.local_participant.publish_data(
+                    bytes(payload), reliable=True, topic=topic
+                )
+        except TimeoutError:
+            raise LinkError(f"sending the {topic} notice timed out") from None
+        except PublishDataError as exc:
+            raise LinkError(f"sending the {topic} notice failed: {exc.message}") from None
+        return True
+
     # ---------------------------------------------------------- room events
     def _saw(self, identity: str) -> None:
         if identity not in self._seen:
@@ -189,6 +209,8 @@ class LiveKitTransport(Transport):
             return
         self._robot_present = False
         self._cancel_rejoin_timer()
+        if self._sink is not None:
+            self._sink.on_link_interrupted(f"robot {self._robot} left the room")
         loop = asyncio.get_running_loop()
         self._rejoin_timer = loop.call_later(self.rejoin_timeout, self._robot_gone)
         log.info("robot %s left room %s; waiting for it to return", self._robot, self.room_name)
@@ -211,12 +233,20 @@ class LiveKitTransport(Transport):
         self._found.set()
 
     def _on_data_received(self, packet: rtc.DataPacket) -> None:
-        if packet.topic != SYSTEM_TOPIC or self._sink is None:
+        if self._sink is None:
             return
         sender = packet.participant.identity if packet.participant is not None else None
-        if sender is None or sender != self._robot:
+        if packet.topic == STOP_TOPIC:
+            # From any client: a stop from the server side (no participant) counts too.
+            self._sink.on_notice(packet.topic, packet.data, sender or "")
+            return
+        if packet.topic != SYSTEM_TOPIC or sender is None or sender != self._robot:
             return
         self._sink.on_event(packet.data, now_us())
+
+    def _on_reconnecting(self) -> None:
+        if not self._closing and self._sink is not None:
+            self._sink.on_link_interrupted("reconnecting to the LiveKit server")
 
     def _on_disconnected(self, reason: int) -> None:
         if self._closing or self._sink is None or self._lost is not None:

@@ -137,7 +137,9 @@ async def test_send_wraps_each_body_in_the_next_envelope() -> None:
     async with session:
         returned = [await session.send(body) for body in bodies]
     crossed = transport.commands()
-    assert [c.sequence for c in crossed] == [1, 2, 3]
+    # Clock-seeded: the first is the wall clock in 10 ms units, then one up per command.
+    first = T0_US // 10_000 & 0xFFFFFFFF
+    assert [c.sequence for c in crossed] == [first, first + 1, first + 2]
     assert [c.timestamp_us for c in crossed] == wall.readings == [T0_US, T0_US + 1000, T0_US + 2000]
     assert crossed[0].velocity == bodies[0] and crossed[0].WhichOneof("command") == "velocity"
     assert crossed[1].mode.mode == pb.MODE_DAMP and crossed[1].WhichOneof("command") == "mode"
@@ -176,7 +178,7 @@ async def test_send_refuses_a_bad_body_and_sends_nothing(body: codec.CommandBody
         assert transport.payloads == [] and list(session.sent) == []
         # The refused body did not use up a sequence number.
         await session.send(codec.zero_velocity())
-    assert [c.sequence for c in transport.commands()] == [1]
+    assert [c.sequence for c in transport.commands()] == [T0_US // 10_000 & 0xFFFFFFFF]
 
 
 async def test_send_refuses_a_target_outside_a_known_joint_limit() -> None:
@@ -362,8 +364,8 @@ async def test_after_close_nothing_is_sent_and_no_stream_starts() -> None:
 async def test_a_target_exactly_at_a_published_limit_survives_float32_rounding() -> None:
     transport = FakeTransport()
     positions = [0.0] * 25
-    positions[JOINT_INDEX["L_Hip_Roll"]] = 0.79  # arrives as 0.7900000214... on the wire
-    positions[JOINT_INDEX["L_Hip_Pitch"]] = -2.09
+    positions[JOINT_INDEX["L_Elbow"]] = 2.4435  # arrives as 2.4435000419... on the wire
+    positions[JOINT_INDEX["R_Elbow"]] = -2.4435
     async with RobotSession(transport) as session:
         await session.send(codec.full_trajectory([codec.joint_segment(positions)]))
     assert len(transport.payloads) == 1
