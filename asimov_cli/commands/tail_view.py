@@ -1,7 +1,8 @@
 """Human-readable lines for `asimov tail`: one compact line per telemetry frame or event.
 
 Rendered as Rich `Text` (never markup strings, so brackets in robot-sent text
-stay literal); the console decides about colour (NO_COLOR, not a terminal).
+stay literal), with every robot-sent string passed through `escape_control`;
+the console decides about colour (NO_COLOR, not a terminal).
 """
 
 from __future__ import annotations
@@ -10,14 +11,22 @@ import math
 
 from rich.text import Text
 
-from asimov_cli.model.alerts import Severity, describe_alert, describe_error_flags
+from asimov_cli.model.alerts import (
+    Severity,
+    alert_source,
+    describe_alert,
+    describe_error_flags,
+    severity_of,
+)
 from asimov_cli.model.joints import JOINT_NAMES
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import EventFrame, TelemetryFrame
+from asimov_cli.model.text import escape_control
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 _MODE_STYLE = {RobotMode.DAMP: "yellow", RobotMode.STAND: "cyan", RobotMode.MOVE: "green"}
-_SEVERITY_STYLE = {Severity.CRITICAL: "bold red", Severity.WARNING: "yellow", Severity.INFO: "blue"}
+SEVERITY_STYLE = {Severity.CRITICAL: "bold red", Severity.WARNING: "yellow", Severity.INFO: "blue"}
+"""The style of each alert severity class, in every human view."""
 
 
 class TelemetryView:
@@ -43,10 +52,11 @@ class TelemetryView:
         text.append(_hottest(message))
         text.append(_tilt(message))
         for alert in message.active_alerts:
-            info = describe_alert(alert.id)
-            source = _source_name(info.name, alert.source_id)
-            style = _severity_style(alert.severity, info.severity)
-            text.append(f"  {info.name}({source} {alert.value}/{alert.threshold})", style=style)
+            name = describe_alert(alert.id).name
+            source = alert_source(alert.id, alert.source_id)
+            # Styled by the severity the robot sent, or by the catalog's class for an unknown one.
+            style = SEVERITY_STYLE[severity_of(alert.severity, alert.id)]
+            text.append(f"  {name}({source} {alert.value}/{alert.threshold})", style=style)
         if message.error_flags:
             faults = describe_error_flags(message.error_flags)
             names = [*(["DAMP_LATCHED"] if faults.damp_latched else []), *faults.faults]
@@ -73,20 +83,6 @@ def _tilt(message: pb.EdgeTelemetry) -> str:
     return f"  tilt {tilt:.1f}° gz {gravity[2]:+.2f}"
 
 
-def _source_name(alert_name: str, source_id: int) -> str:
-    if alert_name.startswith("MOTOR_") and source_id < len(JOINT_NAMES):
-        return JOINT_NAMES[source_id]
-    return f"src {source_id}"
-
-
-def _severity_style(value: int, catalog: Severity) -> str:
-    """The style for the severity the robot sent, or the catalog's when it sent no known one."""
-    try:
-        return _SEVERITY_STYLE[Severity(value)]
-    except ValueError:
-        return _SEVERITY_STYLE[catalog]
-
-
 def event_line(event: EventFrame) -> Text:
     """The human line for one system event."""
     message = event.message
@@ -95,7 +91,8 @@ def event_line(event: EventFrame) -> Text:
     if kind == "error":
         error = message.error
         text.append(f"{kind:<11}", style="bold red")
-        text.append(f"  {_subsystem(error.subsystem)} {error.code}: {error.message}")
+        code, detail = escape_control(error.code), escape_control(error.message)
+        text.append(f"  {_subsystem(error.subsystem)} {code}: {detail}")
     elif kind == "diagnostics":
         diag = message.diagnostics
         errors = sum(bus.errors for bus in diag.can_health)
@@ -113,7 +110,7 @@ def event_line(event: EventFrame) -> Text:
         ]
         text.append(f"{kind:<11}", style="cyan")
         text.append(
-            f"  controller {diag.controller or '-'}"
+            f"  controller {escape_control(diag.controller) or '-'}"
             f"  onnx {diag.onnx_avg_ms:.2f}/{diag.onnx_max_ms:.2f} ms avg/max"
             f"  CAN errors {errors} bus-offs {bus_offs}"
             f"  [{' '.join(flags)}]"
@@ -121,9 +118,9 @@ def event_line(event: EventFrame) -> Text:
     elif kind == "controller":
         change = message.controller
         text.append(f"{kind:<11}", style="magenta")
-        text.append(
-            f"  {change.previous or '-'} -> {change.current or '-'} ({change.reason or '?'})"
-        )
+        previous, current = escape_control(change.previous), escape_control(change.current)
+        reason = escape_control(change.reason)
+        text.append(f"  {previous or '-'} -> {current or '-'} ({reason or '?'})")
     else:
         text.append(kind, style="dim")
     return text

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import asimov_protocol
 
+from asimov_cli.model.joints import JOINT_NAMES
+
 MOTOR_OVERTEMP = int(asimov_protocol.AlertId.MOTOR_OVERTEMP)
 MOTOR_TEMP_HIGH = int(asimov_protocol.AlertId.MOTOR_TEMP_HIGH)
 FALL_DETECTED = int(asimov_protocol.AlertId.FALL_DETECTED)
@@ -55,6 +57,49 @@ def catalog_severity(alert_id: int) -> Severity:
     if alert_id < 32:
         return Severity.WARNING
     return Severity.INFO
+
+
+def severity_of(wire_severity: int, alert_id: int) -> Severity:
+    """The severity to act on: the one the robot sent, or the id's catalog class when unknown."""
+    try:
+        return Severity(wire_severity)
+    except ValueError:
+        return catalog_severity(alert_id)
+
+
+def severity_name(wire_severity: int) -> str | None:
+    """CRITICAL, WARNING or INFO for a severity number the catalog defines; else None."""
+    try:
+        return Severity(wire_severity).name
+    except ValueError:
+        return None
+
+
+def catalog() -> tuple[AlertInfo, ...]:
+    """Every alert the maker's catalog defines, by id."""
+    return tuple(describe_alert(int(member)) for member in asimov_protocol.AlertId)
+
+
+_JOINT_ALERTS = frozenset({int(asimov_protocol.AlertId.JOINT_OUT_OF_RANGE)})
+
+
+def alert_joint(alert_id: int, source_id: int) -> str | None:
+    """The joint an alert is about, when its source is a motor index; else None.
+
+    The spec says only that `source_id` is the source, "e.g. motor index". Motor
+    alerts (catalog names MOTOR_*) and JOINT_OUT_OF_RANGE are read as motor
+    indices in firmware order; any other source is shown by number.
+    """
+    info = describe_alert(alert_id)
+    is_joint_alert = info.name.startswith("MOTOR_") or alert_id in _JOINT_ALERTS
+    if is_joint_alert and 0 <= source_id < len(JOINT_NAMES):
+        return JOINT_NAMES[source_id]
+    return None
+
+
+def alert_source(alert_id: int, source_id: int) -> str:
+    """A short name for an alert's source: the joint name, or `src <n>`."""
+    return alert_joint(alert_id, source_id) or f"src {source_id}"
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import struct
+import unicodedata
 from collections.abc import Callable
 from operator import attrgetter
 from typing import Any
@@ -239,5 +240,26 @@ def dumps_line(obj: object) -> str:
     Keys must be strings. Python floats are written with their shortest
     round-trip digits; a bare NaN or infinity (which JSON cannot carry) becomes
     null, so put values through `telemetry_dict`/`event_dict` first.
+    Strings are exact, and safe on a terminal: besides the U+0000–U+001F that
+    JSON requires, DEL, the C1 controls and invisible format characters are
+    written as `\\uNNNN` escapes (the set `asimov_cli.model.text` escapes).
     """
-    return orjson.dumps(obj, option=orjson.OPT_APPEND_NEWLINE).decode()
+    line = orjson.dumps(obj, option=orjson.OPT_APPEND_NEWLINE)
+    if line.isascii() and b"\x7f" not in line:
+        return line.decode()
+    # Such characters can only be inside strings, where an escape means the same.
+    return "".join(_json_escape(char) for char in line.decode())
+
+
+# Kept in step with asimov_cli.model.text (a lower layer cannot import it).
+_TERMINAL_UNSAFE = frozenset({"Cc", "Cf", "Cs", "Zl", "Zp"})
+
+
+def _json_escape(char: str) -> str:
+    if char < "\x7f" or not (unicodedata.category(char) in _TERMINAL_UNSAFE or char == "\u2065"):
+        return char
+    code = ord(char)
+    if code < 0x10000:
+        return f"\\u{code:04x}"
+    code -= 0x10000  # a UTF-16 surrogate pair, as JSON writes characters above U+FFFF
+    return f"\\u{0xD800 + (code >> 10):04x}\\u{0xDC00 + (code & 0x3FF):04x}"

@@ -25,6 +25,7 @@ from google.protobuf.message import Message
 from hypothesis import example, given
 from hypothesis import strategies as st
 
+from asimov_cli.model.text import is_unsafe
 from asimov_cli.wire import edge_cloud_pb2 as pb
 from asimov_cli.wire import jsonify
 
@@ -219,7 +220,20 @@ def test_dumps_line_is_one_compact_line_of_valid_json(obj: dict[str, Any]) -> No
     line = jsonify.dumps_line(obj)
     assert line.endswith("\n") and "\n" not in line[:-1]
     assert json.loads(line) == obj
-    assert line == json.dumps(obj, separators=(",", ":"), ensure_ascii=False) + "\n"
+    # As json.dumps writes it, but with every terminal-unsafe character as a \u escape.
+    plain = json.dumps(obj, separators=(",", ":"), ensure_ascii=False)
+    assert (
+        line
+        == "".join(json.dumps(char)[1:-1] if is_unsafe(char) else char for char in plain) + "\n"
+    )
+    assert not any(is_unsafe(char) for char in line[:-1])
+
+
+def test_dumps_line_escapes_c1_controls_and_format_characters() -> None:
+    text = "\u009b2J \x7f \u202e \ufeff \U000e0041 é ✓"
+    line = jsonify.dumps_line({"m": text})
+    assert line == '{"m":"\\u009b2J \\u007f \\u202e \\ufeff \\udb40\\udc41 é ✓"}\n'
+    assert json.loads(line) == {"m": text}
 
 
 def test_dumps_line_never_writes_a_bare_nan() -> None:
