@@ -12,15 +12,18 @@ import dataclasses
 import enum
 import types
 import typing
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from typing import TYPE_CHECKING
 
 from asimov_cli.config import ConnectionOptions, validate_connection
 from asimov_cli.session.errors import UsageError
-from asimov_cli.session.session import RobotSession
 
 if TYPE_CHECKING:
-    from asimov_cli.sim import SimConfig
+    from asimov_cli.session.session import RobotSession
+    from asimov_cli.sim import SimConfig, SimRobot
+
+SIM_OBSERVERS: list[Callable[[SimRobot], None]] = []
+"""Called with each simulated robot `--sim` starts: how tests see what it was sent."""
 
 
 @contextlib.asynccontextmanager
@@ -30,6 +33,8 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
     Raises UsageError for options that cannot reach a robot, before connecting.
     Waiting for the first telemetry is the caller's job.
     """
+    from asimov_cli.session.session import RobotSession  # asyncio and protobuf: not for --help
+
     validate_connection(options)
     if options.sim:
         from asimov_cli.sim import SimRobot, SimRunner
@@ -37,7 +42,10 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
 
         config = sim_config(options.sim_settings)
         link = InProcessLink()
-        async with SimRunner(SimRobot(config), link.robot), RobotSession(link.client) as session:
+        robot = SimRobot(config)
+        for observe in SIM_OBSERVERS:
+            observe(robot)
+        async with SimRunner(robot, link.robot), RobotSession(link.client) as session:
             yield session
         return
 

@@ -10,7 +10,9 @@ import pytest
 from cli_helpers import Run
 from typer.testing import CliRunner, Result
 
+from asimov_cli.commands import connection
 from asimov_cli.commands.app import app
+from asimov_cli.sim import SimRobot
 
 # Anything the user's shell may set that would change what the CLI does.
 _USER_ENV = (
@@ -55,3 +57,12 @@ def run() -> Run:
         return CliRunner().invoke(app, list(args), env=dict(env or {}), catch_exceptions=False)
 
     return invoke
+
+
+@pytest.fixture
+def sim_robots() -> Iterator[list[SimRobot]]:
+    """Every simulated robot `--sim` starts during the test; `.commands` is what it received."""
+    robots: list[SimRobot] = []
+    connection.SIM_OBSERVERS.append(robots.append)
+    yield robots
+    connection.SIM_OBSERVERS.remove(robots.append)

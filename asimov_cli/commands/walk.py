@@ -1,0 +1,164 @@
+"""`asimov walk`: walk at a velocity for a while, re-sent at 10 Hz, then a zero.
+
+The loop and its safety rules live in asimov_cli.motion.walk; this verb parses,
+opens the session, runs it and shows what happened.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from asimov_cli.commands.connection import open_session
+from asimov_cli.commands.options import connection_options
+from asimov_cli.commands.output import user_errors, write_line
+from asimov_cli.commands.signals import exit_code_for, run_motion
+from asimov_cli.config import ConnectionOptions
+from asimov_cli.motion import limits
+from asimov_cli.session.errors import UsageError
+
+if TYPE_CHECKING:
+    from asimov_cli.motion.ending import Sent
+    from asimov_cli.wire import edge_cloud_pb2 as pb
+
+LIMITS = "Soft limits"
+
+
+def register(app: typer.Typer) -> None:
+    """Add `walk` to the root app."""
+    app.command("walk")(walk)
+
+
+def walk(
+    ctx: typer.Context,
+    vx: Annotated[float, typer.Option("--vx", metavar="M/S", help="Forward (+) / back (-).")] = 0.0,
+    vy: Annotated[float, typer.Option("--vy", metavar="M/S", help="Left (+) / right (-).")] = 0.0,
+    vyaw: Annotated[
+        float, typer.Option("--vyaw", metavar="RAD/S", help="Turn left (+) / right (-).")
+    ] = 0.0,
+    duration: Annotated[
+        float | None,
+        typer.Option(
+            "--duration",
+            "-d",
+            metavar="S",
+            help=f"Seconds to walk (default {limits.WALK_DURATION_S:g}, "
+            f"at most {limits.WALK_MAX_DURATION_S:g}).",
+        ),
+    ] = None,
+    hold: Annotated[
+        bool, typer.Option("--hold", help="Walk until Ctrl-C (or a stop), not for a duration.")
+    ] = False,
+    rate: Annotated[
+        float,
+        typer.Option(
+            "--rate",
+            metavar="HZ",
+            help=f"Re-send rate ({limits.WALK_MIN_RATE_HZ:g}..{limits.WALK_MAX_RATE_HZ:g} Hz).",
+        ),
+    ] = limits.WALK_RATE_HZ,
+    max_vx: Annotated[
+        float | None,
+        typer.Option(
+            "--max-vx",
+            metavar="M/S",
+            help=f"Soft limit for |vx| (default {limits.SDK_CAP_VX:g}, the maker's SDK cap; "
+            "at most 2).",
+            rich_help_panel=LIMITS,
+        ),
+    ] = None,
+    max_vy: Annotated[
+        float | None,
+        typer.Option(
+            "--max-vy",
+            metavar="M/S",
+            help=f"Soft limit for |vy| (default {limits.SDK_CAP_VY:g}; at most 1).",
+            rich_help_panel=LIMITS,
+        ),
+    ] = None,
+    max_vyaw: Annotated[
+        float | None,
+        typer.Option(
+            "--max-vyaw",
+            metavar="RAD/S",
+            help=f"Soft limit for |vyaw| (default {limits.SDK_CAP_VYAW:g}; at most 2).",
+            rich_help_panel=LIMITS,
+        ),
+    ] = None,
+    as_json: Annotated[
+        bool,
+        typer.Option("--json", help="NDJSON on stdout: each command sent, then a summary."),
+    ] = False,
+) -> None:
+    """Walk at a velocity, re-sent at --rate, for --duration seconds; then send a zero.
+
+    Waits for fresh telemetry first and refuses a robot in DAMP (exit 3: run
+    `asimov stand`). Velocities above the soft limits (the maker's SDK caps:
+    0.4 m/s, 0.4 m/s, 0.8 rad/s) are refused unless raised with --max-*. The walk
+    ends, with a zero velocity, at the end of the duration (exit 0), on Ctrl-C
+    (130), SIGTERM (143) or SIGHUP (129), when telemetry goes stale for 0.5 s or
+    the link is interrupted (1), and when `asimov stop` runs anywhere in the
+    room (4). Motion never resumes after a reconnect.
+    """
+    from asimov_cli.motion import walk as motion
+
+    with user_errors():
+        if hold and duration is not None:
+            raise UsageError("--hold and --duration cannot be used together")
+        seconds = None if hold else (limits.WALK_DURATION_S if duration is None else duration)
+        motion.check_pacing(rate, seconds)
+        soft = motion.SoftLimits.from_options(max_vx, max_vy, max_vyaw)
+        velocity = soft.check(vx, vy, vyaw)
+    conn = connection_options(ctx)
+    run_motion(_walk(conn, velocity, rate, seconds, as_json))
+
+
+async def _walk(
+    conn: ConnectionOptions,
+    velocity: pb.VelocityCommand,
+    rate: float,
+    seconds: float | None,
+    as_json: bool,
+) -> None:
+    from asimov_cli.commands.motion_output import (
+        MotionStatus,
+        json_sink,
+        summary_record,
+        walk_line,
+        walk_summary,
+    )
+    from asimov_cli.motion import walk as motion
+    from asimov_cli.motion.ending import MotionResult, describe_ending
+
+    result = MotionResult()
+    emit = json_sink(as_json)
+    code = 0
+    with MotionStatus(walk_line) as status:
+
+        def on_send(sent: Sent) -> None:
+            emit(sent)
+            status.update(sent)
+
+        try:
+            async with open_session(conn) as robot:
+                await motion.walk(
+                    robot,
+                    velocity,
+                    rate_hz=rate,
+                    duration_s=seconds,
+                    wait_s=conn.discovery_timeout,
+                    on_send=on_send,
+                    result=result,
+                )
+        except BaseException as error:
+            code = exit_code_for(error)
+            if result.reason == "not started":
+                result.reason = describe_ending(error)
+            raise
+        finally:
+            if result.commands or result.final_sequence is not None:
+                status.note(walk_summary(velocity, result))
+            if as_json:
+                write_line(json.dumps(summary_record(result, code), separators=(",", ":")))

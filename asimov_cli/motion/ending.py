@@ -1,0 +1,154 @@
+"""How a motion ends: the final command (a zero, or STAND), its delivery and confirmation.
+
+Shared by every motion (walk, play-trajectory, the dashboard's teleop): what a
+motion sent (`Sent`), how it went (`MotionResult`, filled in as it runs so it is
+complete on every way out), and `send_final`, which sends the command that
+ends it, retries it until FINAL_DEADLINE_S, lets no cancellation cut it short,
+and reports a command that could not be delivered as ZeroNotDelivered. Once it
+is sent, telemetry's `applied_cmd` tells whether the robot applied it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from asimov_cli.model.modes import RobotMode
+from asimov_cli.model.state import TelemetryFrame
+from asimov_cli.motion.limits import FINAL_DEADLINE_S
+from asimov_cli.session.errors import AsimovError, LinkError
+from asimov_cli.session.session import RobotSession
+from asimov_cli.wire import codec
+from asimov_cli.wire import edge_cloud_pb2 as pb
+
+RETRY_S = 0.2
+CONFIRM_S = 0.5
+
+
+class ZeroNotDelivered(LinkError):
+    """The zero velocity that ends a motion could not be sent: the robot may still be moving."""
+
+
+@dataclass(frozen=True)
+class Sent:
+    """One command a motion sent, for progress and NDJSON output."""
+
+    command: pb.CloudCommand
+    elapsed_s: float
+    remaining_s: float | None
+    mode: RobotMode
+    link_age_s: float | None
+    final: bool = False
+
+
+@dataclass
+class MotionResult:
+    """How a motion went; filled in as it runs, so it is complete on every way out."""
+
+    commands: int = 0
+    elapsed_s: float = 0.0
+    reason: str = "not started"
+    final_sequence: int | None = None
+    final_error: str | None = None
+    # Whether telemetry's applied_cmd showed the robot applied the final command;
+    # None when the robot reports no applied_cmd at all.
+    final_confirmed: bool | None = None
+
+
+async def confirm_applied(session: RobotSession, sequence: int) -> bool | None:
+    """Wait up to CONFIRM_S for telemetry to report `sequence` (or a later one) as applied.
+
+    None when the robot has reported no `applied_cmd` (it may not fill that field);
+    False when it does but has not shown this command applied in time (e.g. the
+    link went stale, or the robot ignored it).
+    """
+    latest = session.latest
+    if latest is None or not latest.message.HasField("applied_cmd"):
+        return None
+
+    def applied(frame: TelemetryFrame) -> bool:
+        if not frame.message.HasField("applied_cmd"):
+            return False
+        seq = frame.message.applied_cmd.seq
+        return seq == sequence or codec.serial_ahead(seq, sequence)
+
+    try:
+        await session.wait_for(applied, CONFIRM_S, f"command {sequence} applied")
+    except AsimovError:
+        return False
+    return True
+
+
+def describe_ending(error: BaseException) -> str:
+    """A short reason for a motion's summary."""
+    if isinstance(error, asyncio.CancelledError | KeyboardInterrupt):
+        return "interrupted"
+    if isinstance(error, BrokenPipeError):
+        return "stdout was closed"
+    if isinstance(error, AsimovError):
+        return str(error)
+    return f"{type(error).__name__}: {error}"
+
+
+async def send_final(
+    session: RobotSession,
+    body: codec.CommandBody,
+    result: MotionResult,
+    sent: Callable[[pb.CloudCommand, bool], None],
+    *,
+    cause: BaseException | None,
+) -> None:
+    """Send the command that ends a motion (a zero, or STAND), retrying until FINAL_DEADLINE_S.
+
+    Raises ZeroNotDelivered when it could not be sent; `cause` (the reason the
+    motion ended, if not its normal end) is named in that message and chained.
+    A cancellation (Ctrl-C as the motion ends by itself) does not cut the final
+    command short: it is delivered first, then the cancellation goes on.
+    """
+    final = asyncio.ensure_future(_deliver_final(session, body, result, sent, cause))
+    cancelled = False
+    while True:
+        try:
+            await asyncio.shield(final)
+        except asyncio.CancelledError:
+            if final.done():
+                raise
+            cancelled = True
+            continue
+        break
+    if cancelled:
+        raise asyncio.CancelledError
+
+
+async def _deliver_final(
+    session: RobotSession,
+    body: codec.CommandBody,
+    result: MotionResult,
+    sent: Callable[[pb.CloudCommand, bool], None],
+    cause: BaseException | None,
+) -> None:
+    deadline = time.monotonic() + FINAL_DEADLINE_S
+    last_error = "not attempted"
+    while True:
+        try:
+            async with asyncio.timeout(max(0.01, deadline - time.monotonic())):
+                command = await session.send(body)
+        except (AsimovError, TimeoutError, OSError) as error:
+            last_error = str(error) or type(error).__name__
+            if session.is_lost or time.monotonic() + RETRY_S >= deadline:
+                break
+            await asyncio.sleep(RETRY_S)
+            continue
+        result.final_sequence = command.sequence
+        sent(command, True)
+        result.final_confirmed = await confirm_applied(session, command.sequence)
+        return
+    what = "zero velocity" if isinstance(body, pb.VelocityCommand) else "STAND"
+    result.final_error = last_error
+    ended = f"{result.reason}; " if cause is not None else ""
+    raise ZeroNotDelivered(
+        f"{ended}the final {what} could not be delivered within {FINAL_DEADLINE_S:g} s "
+        f"({last_error}): the robot may still be moving"
+    ) from cause

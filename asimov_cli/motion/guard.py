@@ -1,0 +1,53 @@
+"""`MotionGuard`: the one list of reasons a running motion must end, checked before every send.
+
+A motion (walk, a trajectory, the dashboard's teleop) takes a guard when it
+starts. Before each command it calls `check()`, which raises when:
+
+- another client sent `asimov stop` since the guard was taken (StoppedByPeer, exit 4);
+- the link was interrupted (the SDK reconnecting) since then: motion never
+  resumes across a reconnect, even once telemetry is fresh again (LinkInterrupted);
+- telemetry is not fresh: nothing for more than the session's `stale_after`
+  (0.5 s, the vendor SDK's threshold; LinkInterrupted);
+- the link is lost for good (the link's own error).
+
+Between sends, `pause()` sleeps but wakes at once on a stop, interruption or loss.
+"""
+
+from __future__ import annotations
+
+from asimov_cli.model.state import LinkHealth
+from asimov_cli.session.errors import LinkInterrupted, StoppedByPeer
+from asimov_cli.session.session import RobotSession
+
+
+class MotionGuard:
+    """Snapshot of the session's stop and interruption counters when a motion starts."""
+
+    def __init__(self, session: RobotSession) -> None:
+        self.session = session
+        self._stops = session.stop_count
+        self._interruptions = session.interruption_count
+
+    def check(self) -> None:
+        """Raise the reason this motion must end now, if there is one."""
+        session = self.session
+        session.raise_if_lost()
+        if session.stop_count > self._stops and session.last_stop is not None:
+            raise StoppedByPeer(f"stopped by {session.last_stop.sender or 'an unnamed client'}")
+        if session.interruption_count > self._interruptions:
+            raise LinkInterrupted(
+                f"the link to the robot was interrupted ({session.last_interruption}); "
+                "motion ended and is not resumed"
+            )
+        health = session.health
+        if health is not LinkHealth.FRESH:
+            age = session.age_s
+            seen = f"no telemetry for {age:.1f} s" if age is not None else "no telemetry yet"
+            raise LinkInterrupted(
+                f"telemetry went {health} ({seen}; stale after {session.stale_after:g} s); "
+                "motion ended"
+            )
+
+    async def pause(self, seconds: float) -> None:
+        """Sleep `seconds`, waking early on a stop, an interruption or a lost link."""
+        await self.session.wait_for_alarm(seconds)

@@ -1,0 +1,29 @@
+"""The numbers that bound a motion: rates, durations and the default soft speed limits.
+
+Kept apart (standard library only) so that command-line help can show them
+without loading protobuf or the session.
+"""
+
+from __future__ import annotations
+
+WALK_RATE_HZ = 10.0  # what the vendor SDK re-sends a held velocity at (facts §3)
+WALK_MIN_RATE_HZ = 2.0
+WALK_MAX_RATE_HZ = 50.0
+WALK_DURATION_S = 3.0
+WALK_MAX_DURATION_S = 60.0
+
+# The maker's own SDK caps (facts §3): the default soft limits. The wire allows
+# vx ±2, vy ±1, vyaw ±2; a user may raise a soft limit up to those, never past.
+SDK_CAP_VX = 0.4
+SDK_CAP_VY = 0.4
+SDK_CAP_VYAW = 0.8
+WIRE_VX = 2.0
+WIRE_VY = 1.0
+WIRE_VYAW = 2.0
+
+FINAL_DEADLINE_S = 3.0
+"""How long the command that ends a motion (a zero, STAND) is retried before it is reported."""
+
+TRAJECTORY_RATE_HZ = 50.0  # what the robot's trajectory sessions expect (facts §3)
+TRAJECTORY_MIN_RATE_HZ = 20.0  # a 50 ms gap: a quarter of the 200 ms session timeout
+TRAJECTORY_MAX_RATE_HZ = 100.0  # the cross-process sequence rule holds up to 100 commands/s
