@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import os
 import stat
-import tomllib
 import urllib.parse
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -146,6 +145,8 @@ def load_profile_file(path: Path) -> ProfileFile | None:
         return None
     except OSError as error:
         raise UsageError(f"cannot read {path}: {error.strerror}") from None
+    import tomllib  # only when there is a profile file: `asimov --help` never reads one
+
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:

@@ -13,7 +13,6 @@ data track at 10 Hz, system events on `system`, commands from `commands`.
 
 from __future__ import annotations
 
-import asyncio
 import json
 import sys
 from collections.abc import Callable, Coroutine
@@ -26,7 +25,6 @@ from asimov_cli.commands import options
 from asimov_cli.commands.connection import sim_config
 from asimov_cli.commands.output import run_async, user_errors
 from asimov_cli.config import ConnectionFlags, ConnectionOptions, validate_connection
-from asimov_cli.model.modes import parse_mode
 from asimov_cli.session.errors import LinkError, UsageError
 
 if TYPE_CHECKING:
@@ -125,6 +123,8 @@ def sim(
         )
         resolved = options.build_connection_options(flags)
         validate_connection(resolved)
+        from asimov_cli.model.modes import parse_mode  # protobuf: not for --help
+
         try:
             parse_mode(start_mode)
         except ValueError as error:
@@ -191,6 +191,8 @@ async def _serve(
 
 async def _serve_until(duration: float | None, *events: Coroutine[Any, Any, object]) -> None:
     """Wait for the first of: `duration` seconds (None: forever), or any of `events`."""
+    import asyncio  # here, not at the top: `asimov --help` never needs it
+
     waits = [asyncio.ensure_future(event) for event in events]
     if duration is not None:
         waits.append(asyncio.ensure_future(asyncio.sleep(duration)))

@@ -7,16 +7,15 @@ names, plus `received_us` (when this machine received it, µs since the epoch).
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Callable, Sequence
 from enum import StrEnum
-from typing import Annotated, TypeVar
+from typing import TYPE_CHECKING, Annotated, TypeVar
 
 import typer
 from rich.text import Text
 
-from asimov_cli.commands.connection import open_session
-from asimov_cli.commands.follow import Gaps, Undecodable, follow
 from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import (
     run_async,
@@ -24,17 +23,34 @@ from asimov_cli.commands.output import (
     user_errors,
     write_line,
 )
-from asimov_cli.commands.tail_view import TelemetryView, event_line
+from asimov_cli.completion.values import StaticValues
 from asimov_cli.config import ConnectionOptions
-from asimov_cli.model.state import EventFrame, TelemetryFrame
 from asimov_cli.session.errors import UsageError
-from asimov_cli.wire import edge_cloud_pb2 as pb
+
+if TYPE_CHECKING:
+    from asimov_cli.model.state import EventFrame, TelemetryFrame
+
+# The session, the views and protobuf load inside the commands: `asimov --help` needs none.
 
 T = TypeVar("T")
 
 RECEIVED_US = "received_us"
-TELEMETRY_FIELDS = (*(f.name for f in pb.EdgeTelemetry.DESCRIPTOR.fields), RECEIVED_US)
-EVENT_FIELDS = (*(f.name for f in pb.EdgeEvent.DESCRIPTOR.fields), RECEIVED_US)
+
+
+@functools.cache
+def telemetry_fields() -> tuple[str, ...]:
+    """EdgeTelemetry's field names in wire order, then received_us."""
+    from asimov_cli.wire import edge_cloud_pb2 as pb
+
+    return (*(f.name for f in pb.EdgeTelemetry.DESCRIPTOR.fields), RECEIVED_US)
+
+
+@functools.cache
+def event_fields() -> tuple[str, ...]:
+    """EdgeEvent's field names in wire order, then received_us."""
+    from asimov_cli.wire import edge_cloud_pb2 as pb
+
+    return (*(f.name for f in pb.EdgeEvent.DESCRIPTOR.fields), RECEIVED_US)
 
 
 class EventKind(StrEnum):
@@ -56,21 +72,22 @@ Timeout = Annotated[
 ]
 
 
-def _field_option(message: str, names: Sequence[str], example: str) -> object:
+def _field_option(message: str, names: Callable[[], Sequence[str]], example: str) -> object:
+    # StaticValues: the names go into the completion tree, so TAB needs no protobuf.
     return typer.Option(
         "--field",
         "-f",
         metavar="NAME",
         help=f"Keep only this {message} field (repeatable), e.g. {example}; "
         "received_us is always kept.",
-        autocompletion=lambda incomplete: _complete(names, incomplete),
+        autocompletion=StaticValues(names).complete,
     )
 
 
 TelemetryField = Annotated[
-    list[str] | None, _field_option("EdgeTelemetry", TELEMETRY_FIELDS, "joint_temp")
+    list[str] | None, _field_option("EdgeTelemetry", telemetry_fields, "joint_temp")
 ]
-EventField = Annotated[list[str] | None, _field_option("EdgeEvent", EVENT_FIELDS, "diagnostics")]
+EventField = Annotated[list[str] | None, _field_option("EdgeEvent", event_fields, "diagnostics")]
 
 
 def register(app: typer.Typer) -> None:
@@ -110,7 +127,9 @@ def telemetry(
     """
     with user_errors():
         limit = _limit(count, once)
-        fields = _fields(field, TELEMETRY_FIELDS, "telemetry")
+        fields = _fields(field, telemetry_fields(), "telemetry")
+    from asimov_cli.commands.tail_view import TelemetryView
+
     options = connection_options(ctx)
     emit = _emitter(lambda: _telemetry_dict(fields), TelemetryView().line, as_json, bool(fields))
     run_async(_follow_telemetry(options, emit, limit, timeout, gap_timeout))
@@ -135,8 +154,10 @@ def events(
     """
     with user_errors():
         limit = _limit(count, once)
-        fields = _fields(field, EVENT_FIELDS, "event")
+        fields = _fields(field, event_fields(), "event")
     kinds = {str(k) for k in kind} if kind else None
+    from asimov_cli.commands.tail_view import event_line
+
     options = connection_options(ctx)
     emit = _emitter(lambda: _event_dict(fields), event_line, as_json, bool(fields))
     run_async(_follow_events(options, emit, limit, timeout, kinds))
@@ -149,10 +170,6 @@ def _limit(count: int | None, once: bool) -> int | None:
     if once and count is not None:
         raise UsageError("--once and --count cannot be used together")
     return 1 if once else count
-
-
-def _complete(names: Sequence[str], incomplete: str) -> list[str]:
-    return [name for name in names if name.startswith(incomplete)]
 
 
 def _fields(names: Sequence[str] | None, valid: Sequence[str], what: str) -> tuple[str, ...]:
@@ -175,6 +192,9 @@ async def _follow_telemetry(
     timeout: float,
     gap_timeout: float,
 ) -> None:
+    from asimov_cli.commands.connection import open_session
+    from asimov_cli.commands.follow import Gaps, Undecodable, follow
+
     async with open_session(options) as session:
         stream = session.telemetry()
         gaps = Gaps(session.lost_after, gap_timeout)
@@ -189,6 +209,9 @@ async def _follow_events(
     timeout: float,
     kinds: set[str] | None,
 ) -> None:
+    from asimov_cli.commands.connection import open_session
+    from asimov_cli.commands.follow import Undecodable, follow
+
     def keep(event: EventFrame) -> bool:
         return kinds is None or event.kind in kinds
 

@@ -7,6 +7,7 @@ import-linter checks the import statements; this checks what really ends up in
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -19,8 +20,13 @@ CORE_MODULES = [
     "asimov_cli.model.modes",
     "asimov_cli.model.alerts",
     "asimov_cli.model.state",
+    "asimov_cli.model.text",
+    "asimov_cli.model.active_alerts",
+    "asimov_cli.model.link_stats",
     "asimov_cli.session.session",
     "asimov_cli.session.transport",
+    "asimov_cli.motion.trajectory_file",
+    "asimov_cli.motion.trajectory_plan",
     "asimov_cli.sim",
     "asimov_cli.transports.inprocess",
     "asimov_cli.config",
@@ -65,3 +71,62 @@ def test_help_path_loads_neither_livekit_textual_nor_the_simulator() -> None:
     assert not any(
         name == "asimov_cli.sim" or name.startswith("asimov_cli.sim.") for name in loaded
     )
+
+
+# What `asimov` loads before it answers, run as the console script runs it.
+_RUN_PROBE = (
+    "import atexit, json, sys; "
+    "atexit.register(lambda: print(json.dumps(sorted(sys.modules)), file=sys.stderr)); "
+    "sys.argv = ['asimov', *sys.argv[1:]]; "
+    "from asimov_cli.entry import main; main()"
+)
+# Loaded only when a command runs: `--help` must not wait for them.
+COMMAND_ONLY = {"asyncio", "google", "asimov_protocol", "tomllib", "numpy", "orjson"}
+
+
+def loaded_by_run(*args: str, env: dict[str, str] | None = None) -> set[str]:
+    """Every module in sys.modules when `asimov ARGS` ends (it must end with exit 0)."""
+    result = subprocess.run(
+        [sys.executable, "-c", _RUN_PROBE, *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+        env={**os.environ, **(env or {})},
+    )
+    assert result.returncode == 0, result.stderr
+    names: list[str] = json.loads(result.stderr.splitlines()[-1])
+    return set(names)
+
+
+def test_help_loads_typer_and_rich_but_nothing_a_command_needs() -> None:
+    loaded = loaded_by_run("--help")
+    assert {"typer", "rich"} <= top_level(loaded)
+    assert top_level(loaded) & COMMAND_ONLY == set(), (
+        "a module on the help path imports these at its top: import them inside the command"
+    )
+    assert "asimov_cli.session.session" not in loaded
+    assert "asimov_cli.wire.codec" not in loaded
+
+
+@pytest.mark.parametrize(
+    ("args", "env"),
+    [
+        (("--version",), {}),
+        (
+            (),
+            {"_ASIMOV_COMPLETE": "complete_bash", "COMP_WORDS": "asimov ta", "COMP_CWORD": "1"},
+        ),
+        (
+            (),
+            {"_ASIMOV_COMPLETE": "complete_bash", "COMP_WORDS": "asimov tail events --kind "},
+        ),
+    ],
+)
+def test_version_and_tab_load_neither_typer_nor_the_commands(
+    args: tuple[str, ...], env: dict[str, str]
+) -> None:
+    env = {"COMP_CWORD": str(len(env.get("COMP_WORDS", "").split(" ")) - 1), **env}
+    loaded = loaded_by_run(*args, env=env)
+    assert top_level(loaded) & (UI_PACKAGES | COMMAND_ONLY) == set()
+    assert not any(name.startswith("asimov_cli.commands") for name in loaded)
