@@ -9,31 +9,79 @@ from __future__ import annotations
 
 import sys
 import traceback
-from typing import Annotated, NoReturn
+from collections.abc import Sequence
+from typing import Annotated, Any, NoReturn
 
 import typer
+from typer.core import TyperGroup
 
 from asimov_cli import __version__
-from asimov_cli.commands import options, output, sim, stand, tail
+from asimov_cli.commands import (
+    alerts,
+    damp,
+    diag,
+    options,
+    output,
+    play_trajectory,
+    sim,
+    stand,
+    stop,
+    tail,
+    walk,
+)
 from asimov_cli.config import ConnectionFlags
 from asimov_cli.session.errors import AsimovError
 from asimov_cli.transports.process_exit import exit_process
 
+
+class _OneLineErrors(TyperGroup):
+    """The root group: a usage error is one `asimov: error: ...` line on stderr and exit 2.
+
+    Typer would draw a multi-line box (or click a usage block); an operator
+    scanning a terminal, and a script reading stderr, both want one line.
+    """
+
+    def main(  # type: ignore[override]
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        try:
+            code = super().main(args, prog_name, complete_var, False, **extra)
+        except typer.Abort:
+            output.error_line("aborted")
+            sys.exit(1)
+        except typer.TyperException as error:  # click's usage errors, as Typer vendors them
+            if type(error).__name__ == "NoArgsIsHelpError":
+                error.show()  # type: ignore[attr-defined]  # `asimov` alone: the help
+            else:
+                output.error_line(error.format_message())
+            sys.exit(error.exit_code)
+        sys.exit(code if isinstance(code, int) else 0)
+
+
 app = typer.Typer(
     name="asimov",
+    cls=_OneLineErrors,
     help="Teleop and inspect the Asimov humanoid robot over LiveKit, or a built-in simulator.\n\n"
     "Pick the robot with --sim, or --url and credentials (flags, then LIVEKIT_* / ASIMOV_* "
     "environment variables, then a profile). Machine output (--json) goes to stdout, "
     "everything else to stderr.",
-    epilog="Exit codes: 0 done, 1 error, 2 usage, 3 not reached, 4 cancelled, "
-    "130 interrupted, 141 output closed early.",
+    epilog="Exit codes: 0 done, 1 error, 2 usage, 3 not reached, 4 cancelled or stopped by "
+    "`asimov stop`, 5 critical alert active (alerts), 129/130/143 ended by SIGHUP/Ctrl-C/SIGTERM "
+    "(after the robot was stopped), 141 output closed early.",
     rich_markup_mode="rich",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-for verb in (tail, stand, sim):
+for verb in (tail, alerts, diag, stand, walk, stop, damp, play_trajectory, sim):
     verb.register(app)
 
 

@@ -12,7 +12,6 @@ e.g. `asimov tail telemetry --json | head -1`).
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import logging
 import os
@@ -23,9 +22,8 @@ from typing import Any, TypeVar
 import typer
 from rich.console import Console
 
-from asimov_cli.model.joints import JointLimitError
+from asimov_cli.model.text import escape_control
 from asimov_cli.session.errors import AsimovError, UsageError
-from asimov_cli.wire.codec import CommandError
 
 T = TypeVar("T")
 
@@ -62,13 +60,17 @@ def write_line(line: str) -> None:
 
 
 def warn(message: str) -> None:
-    """One `asimov: warning: ...` line on stderr."""
-    print(f"asimov: warning: {message}", file=sys.stderr, flush=True)
+    """One `asimov: warning: ...` line on stderr (control characters escaped)."""
+    print(f"asimov: warning: {escape_control(message)}", file=sys.stderr, flush=True)
 
 
 def error_line(message: str) -> None:
-    """One `asimov: error: ...` line on stderr."""
-    print(f"asimov: error: {message}", file=sys.stderr, flush=True)
+    """One `asimov: error: ...` line on stderr.
+
+    Messages can quote robot text and participant identities: control and
+    format characters are escaped, so the line stays one line and inert.
+    """
+    print(f"asimov: error: {escape_control(message)}", file=sys.stderr, flush=True)
 
 
 class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
@@ -76,6 +78,13 @@ class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
     def emit(self, record: logging.LogRecord) -> None:
         self.stream = sys.stderr
         super().emit(record)
+
+    def format(self, record: logging.LogRecord) -> str:
+        # Records can quote robot or room text (identities, SDK messages): the
+        # message stays one inert line; a traceback keeps its lines, each escaped.
+        message = escape_control(record.getMessage())
+        record = logging.makeLogRecord({**record.__dict__, "msg": message, "args": None})
+        return "\n".join(escape_control(line) for line in super().format(record).split("\n"))
 
 
 def configure_logging(verbosity: int) -> None:
@@ -102,6 +111,22 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
+def _refused_commands() -> tuple[type[Exception], ...]:
+    """The errors of a command that the checks refused before it was sent."""
+    # Looked up, not imported: `--help` must not pay for loading the codec (protobuf)
+    # or the joint table, and a module not loaded cannot have raised its error.
+    found = (
+        getattr(sys.modules.get(module), name, None)
+        for module, name in (
+            ("asimov_cli.wire.codec", "CommandError"),
+            ("asimov_cli.model.joints", "JointLimitError"),
+        )
+    )
+    return tuple(
+        error for error in found if isinstance(error, type) and issubclass(error, Exception)
+    )
+
+
 @contextlib.contextmanager
 def user_errors() -> Iterator[None]:
     """Turn the errors a user can meet into one stderr line and an exit code.
@@ -112,9 +137,10 @@ def user_errors() -> Iterator[None]:
     try:
         yield
     except AsimovError as error:
-        error_line(str(error))
+        if not error.quiet:
+            error_line(str(error))
         raise typer.Exit(error.exit_code) from None
-    except (CommandError, JointLimitError) as error:
+    except _refused_commands() as error:
         # A command the checks refused: bad input, and nothing was sent.
         error_line(str(error))
         raise typer.Exit(UsageError.exit_code) from None
@@ -128,5 +154,7 @@ def user_errors() -> Iterator[None]:
 def run_async(coro: Coroutine[Any, Any, T]) -> T:
     """Run a command's coroutine to the end, mapping its errors as `user_errors` does."""
     with user_errors():
+        import asyncio  # here, not at the top: `asimov --help` never needs it
+
         return asyncio.run(coro)
     raise AssertionError("unreachable")  # pragma: no cover - user_errors always re-raises

@@ -190,3 +190,20 @@ def test_help_works_even_when_the_profile_file_is_refused(run: Run, clean_env: P
     result = run("tail", "telemetry", "--help")
     assert result.exit_code == 0
     assert "Usage: asimov tail telemetry" in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "line"),
+    [
+        (["--sim", "walk", "--rate", "abc"], "Invalid value for '--rate'"),
+        (["--sim", "walk", "--bogus"], "No such option: --bogus"),
+        (["nope"], "No such command 'nope'."),
+        (["--sim", "tail", "telemetry", "--count", "0"], "Invalid value for '--count'"),
+    ],
+)
+def test_a_usage_error_is_one_line_and_exit_2(run: Run, args: list[str], line: str) -> None:
+    result = run(*args)
+    assert result.exit_code == 2
+    assert result.stdout == ""
+    assert result.stderr.startswith(f"asimov: error: {line}")
+    assert len(result.stderr.splitlines()) == 1, result.stderr
