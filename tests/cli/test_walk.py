@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
+import pty
 import signal
+import subprocess
+import sys
 
 import pytest
 from cli_helpers import FAST, Run, ndjson, spawn
@@ -170,3 +174,34 @@ def test_a_stop_started_after_a_walk_sends_higher_sequences() -> None:
     walked = [line["sequence"] for line in ndjson(walk_out.decode())[:-1]]
     stopped = json.loads(stop_out)["sequences"]
     assert min(stopped) > max(walked)  # type: ignore[type-var]
+
+
+def test_on_a_terminal_stderr_shows_velocity_time_left_mode_and_link_age() -> None:
+    leader, follower = pty.openpty()
+    child = subprocess.Popen(
+        [sys.executable, "-m", "asimov_cli", *FAST, "walk", "--vx", "0.3", "--duration", "1"],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=follower,
+        env={**os.environ, "NO_COLOR": "1", "COLUMNS": "160"},
+    )
+    os.close(follower)
+    screen = b""
+    try:
+        while True:
+            try:
+                chunk = os.read(leader, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            screen += chunk
+        assert child.wait(timeout=30) == 0
+    finally:
+        if child.poll() is None:
+            child.kill()
+        os.close(leader)
+    text = screen.decode(errors="replace")
+    assert "walking vx +0.30 vy +0.00 vyaw +0.00" in text
+    assert " s left" in text and "robot MOVE" in text and "link " in text and " ms" in text
+    assert "walk: done after" in text
