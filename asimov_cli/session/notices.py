@@ -1,12 +1,14 @@
 """Room-wide notices between asimov clients: today, the stop request of `asimov stop`.
 
 A zero velocity alone cannot stop a `walk` running in another terminal: it
-would re-send its velocity 100 ms later. So `asimov stop` also publishes a
-notice on the reliable topic `asimov.stop` to everyone in the room. The robot
-ignores the topic; every asimov motion (walk, play-trajectory, the dashboard)
-obeys it at once. Who sent it is the sender's participant identity as the
-LiveKit server reports it, never a name inside the payload. Any payload on the
-topic is a stop: a stop request that cannot be read still stops.
+would re-send its velocity 100 ms later. So `asimov stop` also sends a notice
+on the reliable topic `asimov.stop` to everyone in the room (over LiveKit, a
+text stream: its receivers learn the sender's identity even before they have
+heard that the sender joined). The robot ignores the topic; every asimov motion
+(walk, play-trajectory, the dashboard) obeys it at once. Who sent it is the
+sender's participant identity as the LiveKit link reports it, never a name
+inside the payload. Anything on the topic is a stop: a stop request that cannot
+be read still stops.
 """
 
 from __future__ import annotations

@@ -74,6 +74,7 @@ class LiveKitTransport(Transport):
         self._rejoin_timer: asyncio.TimerHandle | None = None
         self._lost: LinkError | None = None
         self._closing = False
+        self._drains: set[asyncio.Task[None]] = set()
 
     @property
     def description(self) -> str:
@@ -99,6 +100,7 @@ class LiveKitTransport(Transport):
         room.on("data_received", self._on_data_received)
         room.on("disconnected", self._on_disconnected)
         room.on("reconnecting", self._on_reconnecting)
+        room.register_text_stream_handler(STOP_TOPIC, self._on_stop_stream)
         try:
             await connect_room(room, self.url, self._token, self.connect_timeout)
             if not room.local_participant.permissions.can_publish_data:
@@ -134,6 +136,8 @@ class LiveKitTransport(Transport):
     async def close(self) -> None:
         self._closing = True
         self._cancel_rejoin_timer()
+        for drain in list(self._drains):
+            drain.cancel()
         reader, self._reader = self._reader, None
         if reader is not None:
             reader.cancel()
@@ -181,14 +185,16 @@ class LiveKitTransport(Transport):
         if room is None or not room.isconnected():
             raise LinkError(f"not connected to {self.description}")
         try:
+            # A text stream, not a data packet: its receiver is told the sender's
+            # identity even when it has not yet heard that the sender joined (a
+            # data packet's sender is then unknown to the SDK, and `asimov stop`
+            # sends within a second of joining).
             async with asyncio.timeout(self.connect_timeout):
-                await room.local_participant.publish_data(
-                    bytes(payload), reliable=True, topic=topic
-                )
+                await room.local_participant.send_text(payload.decode(), topic=topic)
         except TimeoutError:
             raise LinkError(f"sending the {topic} notice timed out") from None
-        except PublishDataError as exc:
-            raise LinkError(f"sending the {topic} notice failed: {exc.message}") from None
+        except (rtc.StreamError, UnicodeDecodeError) as exc:
+            raise LinkError(f"sending the {topic} notice failed: {exc}") from None
         return True
 
     # ---------------------------------------------------------- room events
@@ -243,6 +249,19 @@ class LiveKitTransport(Transport):
         if packet.topic != SYSTEM_TOPIC or sender is None or sender != self._robot:
             return
         self._sink.on_event(packet.data, now_us())
+
+    def _on_stop_stream(self, reader: rtc.TextStreamReader, sender: str) -> None:
+        # The stream's opening is the stop: act on it now, not once its text is read.
+        if self._sink is not None and not self._closing:
+            self._sink.on_notice(STOP_TOPIC, b"", sender)
+        drain = asyncio.get_running_loop().create_task(self._drain(reader))
+        self._drains.add(drain)
+        drain.add_done_callback(self._drains.discard)
+
+    async def _drain(self, reader: rtc.TextStreamReader) -> None:
+        with contextlib.suppress(Exception):
+            async with asyncio.timeout(5.0):
+                await reader.read_all()
 
     def _on_reconnecting(self) -> None:
         if not self._closing and self._sink is not None:
