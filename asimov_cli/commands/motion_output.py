@@ -60,6 +60,7 @@ def summary_record(result: MotionResult, exit_code: int) -> dict[str, object]:
             "final_sequence": result.final_sequence,
             "final_error": result.final_error,
             "final_confirmed": result.final_confirmed,
+            "final_sends": result.final_sends,
             "exit_code": exit_code,
         }
     }

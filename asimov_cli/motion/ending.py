@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from asimov_cli.model.modes import RobotMode
-from asimov_cli.model.state import TelemetryFrame
+from asimov_cli.model.state import LinkHealth, TelemetryFrame
 from asimov_cli.motion.limits import FINAL_DEADLINE_S
 from asimov_cli.session.errors import AsimovError, LinkError
 from asimov_cli.session.session import RobotSession
@@ -55,6 +55,7 @@ class MotionResult:
     # Whether telemetry's applied_cmd showed the robot applied the final command;
     # None when the robot reports no applied_cmd at all.
     final_confirmed: bool | None = None
+    final_sends: int = 0  # more than 1: sent again because the robot had not applied it
 
 
 async def confirm_applied(session: RobotSession, sequence: int) -> bool | None:
@@ -102,7 +103,9 @@ async def send_final(
 ) -> None:
     """Send the command that ends a motion (a zero, or STAND), retrying until FINAL_DEADLINE_S.
 
-    Raises ZeroNotDelivered when it could not be sent; `cause` (the reason the
+    A command the robot reports (applied_cmd) it has not applied within CONFIRM_S
+    is sent again, with a new sequence, until it is or the deadline passes.
+    Raises ZeroNotDelivered when it could not be sent at all; `cause` (the reason the
     motion ended, if not its normal end) is named in that message and chained.
     A cancellation (Ctrl-C as the motion ends by itself) does not cut the final
     command short: it is delivered first, then the cancellation goes on.
@@ -120,6 +123,22 @@ async def send_final(
         break
     if cancelled:
         raise asyncio.CancelledError
+
+
+def _send_again(session: RobotSession, result: MotionResult, deadline: float) -> bool:
+    """True when a sent final command should go again.
+
+    That is when the robot reports what it applies, its telemetry is fresh (so the
+    silence is about this command, not the link), it has not applied the command,
+    it is not limp (in DAMP it applies no motion) and there is time left. A
+    "reliable" packet sent while the SDK resumes a dropped connection can be lost
+    without an error, while telemetry keeps flowing; this repairs such a loss.
+    """
+    if result.final_confirmed is not False or time.monotonic() + RETRY_S >= deadline:
+        return False
+    latest = session.latest
+    fresh = session.health is LinkHealth.FRESH
+    return fresh and latest is not None and latest.mode is not RobotMode.DAMP
 
 
 async def _deliver_final(
@@ -142,9 +161,11 @@ async def _deliver_final(
             await asyncio.sleep(RETRY_S)
             continue
         result.final_sequence = command.sequence
+        result.final_sends += 1
         sent(command, True)
         result.final_confirmed = await confirm_applied(session, command.sequence)
-        return
+        if not _send_again(session, result, deadline):
+            return
     what = "zero velocity" if isinstance(body, pb.VelocityCommand) else "STAND"
     result.final_error = last_error
     ended = f"{result.reason}; " if cause is not None else ""

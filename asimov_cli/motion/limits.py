@@ -21,8 +21,12 @@ WIRE_VX = 2.0
 WIRE_VY = 1.0
 WIRE_VYAW = 2.0
 
-FINAL_DEADLINE_S = 3.0
-"""How long the command that ends a motion (a zero, STAND) is retried before it is reported."""
+FINAL_DEADLINE_S = 10.0
+"""How long the command that ends a motion (a zero, STAND) is retried before it is reported.
+
+Long enough to outlast the LiveKit SDK resuming a dropped connection (about 3 s
+on these machines), so the zero goes out as soon as the link is back; a link
+lost for good (the robot left and did not return) ends the retries at once."""
 
 TRAJECTORY_RATE_HZ = 50.0  # what the robot's trajectory sessions expect (facts §3)
 TRAJECTORY_MIN_RATE_HZ = 20.0  # a 50 ms gap: a quarter of the 200 ms session timeout

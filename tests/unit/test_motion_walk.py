@@ -28,12 +28,16 @@ class BreakableLink(InProcessLink):
         super().__init__()
         self.broken = False
         self.delay_s = 0.0
+        self.lose_next = 0  # packets to lose without an error, as a resuming SDK can
         real = self.client.send_command
 
         async def send_command(payload: bytes) -> None:
             if self.broken:
                 raise LinkError("the link is down")
             await asyncio.sleep(self.delay_s)
+            if self.lose_next:
+                self.lose_next -= 1
+                return
             await real(payload)
 
         self.client.send_command = send_command  # type: ignore[method-assign]
@@ -124,14 +128,19 @@ async def test_an_interrupted_link_ends_the_walk_and_it_never_resumes() -> None:
     assert last_velocity(robot) == (0.0, 0.0, 0.0)
 
 
-async def test_a_zero_that_cannot_be_delivered_is_reported() -> None:
+async def test_a_zero_that_cannot_be_delivered_is_reported(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr("asimov_cli.motion.ending.FINAL_DEADLINE_S", 0.6)
     link = BreakableLink()
     async with simulated(link) as (session, _robot):
         result, sent = MotionResult(), []
         task = start_walk(session, result, sent)
         await until_sent(sent, 2)
         link.broken = True
-        with pytest.raises(ZeroNotDelivered, match="final zero velocity could not be delivered"):
+        with pytest.raises(
+            ZeroNotDelivered, match=r"zero velocity could not be delivered within 0\.6 s"
+        ):
             await asyncio.wait_for(task, BOUND_S)
     assert result.final_sequence is None and result.final_error == "the link is down"
 
@@ -156,4 +165,23 @@ async def test_a_cancellation_during_the_final_zero_does_not_cut_it_short() -> N
             await final
         await settle(robot, 1)
     assert result.final_sequence == robot.commands[-1].command.sequence
+    assert last_velocity(robot) == (0.0, 0.0, 0.0)
+
+
+async def test_a_final_zero_lost_on_the_way_is_sent_again_until_the_robot_applies_it() -> None:
+    link = BreakableLink()
+    async with simulated(link) as (session, robot):
+        result, sent = MotionResult(), []
+        task = start_walk(session, result, sent)
+        await until_sent(sent, 3)
+        # No await between these two: the next packet is the final zero, and it vanishes.
+        link.lose_next = 1
+        task.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await task
+        await settle(robot, 1)
+    finals = [s for s in sent if s.final]
+    assert len(finals) == result.final_sends == 2  # the lost one, then the one applied
+    assert result.final_confirmed is True
+    assert robot.commands[-1].command.sequence == finals[-1].command.sequence
     assert last_velocity(robot) == (0.0, 0.0, 0.0)
