@@ -143,9 +143,9 @@ def test_stand_arrives_at_the_robot_byte_exact(env: dict[str, str], tmp_path: Pa
         result = run(env, "stand", "--json")
         after_us = time.time_ns() // 1000
     assert result.returncode == 0, result.stderr
-    assert json.loads(result.stdout) == {
+    out = json.loads(result.stdout)
+    assert {k: out[k] for k in ("sent", "mode_before", "mode")} == {
         "sent": "MODE_STAND",
-        "sequence": 1,
         "mode_before": "DAMP",
         "mode": "STAND",
     }
@@ -154,7 +154,8 @@ def test_stand_arrives_at_the_robot_byte_exact(env: dict[str, str], tmp_path: Pa
     command = maker.CloudCommand.FromString(bytes.fromhex(received[0]["payload_hex"]))
     assert command.WhichOneof("command") == "mode"
     assert command.mode.mode == maker.MODE_STAND
-    assert command.sequence == 1
+    assert command.sequence == out["sequence"]
+    assert command.sequence >= (before_us // 10_000) & 0xFFFFFFFF  # seeded from the clock
     assert before_us <= command.timestamp_us <= after_us
     assert received[0]["applied"] is True
 

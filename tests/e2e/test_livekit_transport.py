@@ -15,6 +15,7 @@ from contextlib import asynccontextmanager
 import harness
 import pytest
 
+from asimov_cli.model.joints import JOINT_INDEX
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import TelemetryFrame
 from asimov_cli.session.errors import (
@@ -125,8 +126,11 @@ async def test_commands_arrive_byte_exact(livekit: harness.LiveKitServer, room_n
         RobotSession(transport(livekit, room_name)) as session,
     ):
         walk = await session.send(codec.velocity(vx=0.3, vy=-0.1, vyaw=0.25))
-        # Legs at zero (inside every published leg limit), arms moving.
-        positions = [0.0] * 12 + [0.01 * i for i in range(13)]
+        # Legs at zero (inside every published leg limit), arms bent within theirs.
+        positions = [0.0] * 25
+        for name, value in (("L_Shoulder_Roll", -0.1), ("L_Elbow", 0.3), ("R_Shoulder_Roll", 0.1)):
+            positions[JOINT_INDEX[name]] = value
+        positions[JOINT_INDEX["R_Elbow"]] = -0.3
         pose = codec.joint_segment(positions, kp=[40.0] * 25, kd=[1.0] * 25)
         arms = await session.send(codec.full_trajectory([pose, pose], upper_only=True))
         damp = await session.send(codec.mode("DAMP"))
@@ -137,7 +141,8 @@ async def test_commands_arrive_byte_exact(livekit: harness.LiveKitServer, room_n
             assert received is not None
             assert received.payload == sent.SerializeToString()
             assert received.command.timestamp_us == sent.timestamp_us
-        assert [c.command.sequence for c in runner.robot.commands] == [1, 2, 3]
+        first = walk.sequence  # seeded from the clock, then one up per command
+        assert [c.command.sequence for c in runner.robot.commands] == [first, first + 1, first + 2]
         got_walk = command_for(runner, walk.sequence)
         assert got_walk is not None and got_walk.kind == "velocity"
         assert got_walk.command.velocity.vx == pytest.approx(0.3)
