@@ -61,6 +61,7 @@ def summary_record(result: MotionResult, exit_code: int) -> dict[str, object]:
             "final_error": result.final_error,
             "final_confirmed": result.final_confirmed,
             "final_sends": result.final_sends,
+            "final_skipped": result.final_skipped,
             "exit_code": exit_code,
         }
     }
@@ -128,6 +129,8 @@ def final_words(result: MotionResult, what: str) -> str:
         return (
             f"{what} sent (seq {result.final_sequence}{confirmed.get(result.final_confirmed, '')})"
         )
+    if result.final_skipped is not None:
+        return f"no {what} sent: {result.final_skipped}"
     if result.final_error is not None:
         return f"{what} NOT delivered ({result.final_error})"
     return f"no {what} needed"

@@ -56,6 +56,7 @@ class MotionResult:
     # None when the robot reports no applied_cmd at all.
     final_confirmed: bool | None = None
     final_sends: int = 0  # more than 1: sent again because the robot had not applied it
+    final_skipped: str | None = None  # why no final command was sent, when one was not
 
 
 async def confirm_applied(session: RobotSession, sequence: int) -> bool | None:

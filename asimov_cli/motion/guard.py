@@ -8,6 +8,10 @@ starts. Before each command it calls `check()`, which raises when:
   resumes across a reconnect, even once telemetry is fresh again (LinkInterrupted);
 - telemetry is not fresh: nothing for more than the session's `stale_after`
   (0.5 s, the vendor SDK's threshold; LinkInterrupted);
+- the robot went limp: telemetry reports DAMP after it reported STAND or MOVE
+  during this motion (a fall, a motor over temperature, a session timeout, or
+  someone's `asimov damp`; RobotWentLimp). Sending on would be wrong: the
+  firmware accepts a trajectory in DAMP and engages PD on the limp robot;
 - the link is lost for good (the link's own error).
 
 Between sends, `pause()` sleeps but wakes at once on a stop, interruption or loss.
@@ -15,8 +19,9 @@ Between sends, `pause()` sleeps but wakes at once on a stop, interruption or los
 
 from __future__ import annotations
 
+from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import LinkHealth
-from asimov_cli.session.errors import LinkInterrupted, StoppedByPeer
+from asimov_cli.session.errors import LinkInterrupted, RobotWentLimp, StoppedByPeer
 from asimov_cli.session.session import RobotSession
 
 
@@ -27,6 +32,24 @@ class MotionGuard:
         self.session = session
         self._stops = session.stop_count
         self._interruptions = session.interruption_count
+        self._was_active = False  # seen in STAND or MOVE since the motion started
+        self.went_limp = False
+        self._see_mode()
+
+    def check_mode(self) -> None:
+        """Update `went_limp` from the latest frame, without raising."""
+        self._see_mode()
+
+    def _see_mode(self) -> RobotMode | None:
+        latest = self.session.latest
+        if latest is None:
+            return None
+        mode = latest.mode
+        if mode in (RobotMode.STAND, RobotMode.MOVE):
+            self._was_active = True
+        elif mode is RobotMode.DAMP and self._was_active:
+            self.went_limp = True
+        return mode
 
     def check(self) -> None:
         """Raise the reason this motion must end now, if there is one."""
@@ -38,6 +61,11 @@ class MotionGuard:
             raise LinkInterrupted(
                 f"the link to the robot was interrupted ({session.last_interruption}); "
                 "motion ended and is not resumed"
+            )
+        self._see_mode()
+        if self.went_limp:
+            raise RobotWentLimp(
+                "the robot went to DAMP during the motion (see `asimov alerts`); motion ended"
             )
         health = session.health
         if health is not LinkHealth.FRESH:

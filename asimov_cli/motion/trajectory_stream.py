@@ -11,7 +11,10 @@ packets stop for 200 ms it auto-DAMPs, so a standing robot collapses. Hence:
   the maker's way back from MOVE: the end of the plan (after `hold` keeps
   streaming the final pose until cancelled), Ctrl-C, SIGTERM, an error, stale
   telemetry, an interrupted link or `asimov stop`. Never DAMP, and never just
-  falling silent: a STAND that cannot be delivered is reported;
+  falling silent: a STAND that cannot be delivered is reported. The one
+  exception: when the robot itself went to DAMP during the trajectory (a fall,
+  a fault), the stream stops and no STAND follows, which would stiffen and lift
+  a robot that has just collapsed;
 - before anything is sent the robot's state is checked: DAMP is refused unless
   `from_damp` (PD then engages on a limp robot, from its measured pose), MOVE
   is refused (a walk or another trajectory owns the robot).
@@ -130,8 +133,21 @@ async def play(
     except BaseException as error:
         result.reason = describe_ending(error)
         result.elapsed_s = time.monotonic() - start
-        if attempted:
+        if attempted and not _limp(guard, result):
             await send_final(session, codec.mode("STAND"), result, sent, cause=error)
         raise
     result.elapsed_s = time.monotonic() - start
-    await send_final(session, codec.mode("STAND"), result, sent, cause=None)
+    if not _limp(guard, result):
+        await send_final(session, codec.mode("STAND"), result, sent, cause=None)
+
+
+def _limp(guard: MotionGuard, result: MotionResult) -> bool:
+    """True (and noted) when the robot went limp during the trajectory: no STAND then.
+
+    The session is over (the robot is in DAMP), and STAND would stiffen, and
+    lift, a robot that just fell or faulted: that is the operator's call.
+    """
+    guard.check_mode()
+    if guard.went_limp:
+        result.final_skipped = "the robot went to DAMP during the trajectory"
+    return guard.went_limp

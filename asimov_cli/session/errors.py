@@ -62,6 +62,10 @@ class StoppedByPeer(AsimovError):
     exit_code = 4
 
 
+class RobotWentLimp(AsimovError):
+    """The robot reported DAMP in the middle of a motion (a fall, a fault, a timeout)."""
+
+
 class LinkInterrupted(LinkError):
     """The link dropped or went stale during a motion; the motion ended and is not resumed."""
 

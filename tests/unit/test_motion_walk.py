@@ -10,7 +10,7 @@ import pytest
 
 from asimov_cli.motion.ending import MotionResult, Sent, ZeroNotDelivered, send_final
 from asimov_cli.motion.walk import walk
-from asimov_cli.session.errors import LinkError, LinkInterrupted, StoppedByPeer
+from asimov_cli.session.errors import LinkError, LinkInterrupted, RobotWentLimp, StoppedByPeer
 from asimov_cli.session.notices import STOP_TOPIC, stop_notice
 from asimov_cli.session.session import RobotSession
 from asimov_cli.session.transport import TransportSink
@@ -185,3 +185,18 @@ async def test_a_final_zero_lost_on_the_way_is_sent_again_until_the_robot_applie
     assert result.final_confirmed is True
     assert robot.commands[-1].command.sequence == finals[-1].command.sequence
     assert last_velocity(robot) == (0.0, 0.0, 0.0)
+
+
+async def test_a_robot_that_goes_limp_mid_walk_ends_it() -> None:
+    async with simulated() as (session, robot):
+        result, sent = MotionResult(), []
+        task = start_walk(session, result, sent)
+        await until_sent(sent, 3)
+        # Someone else's DAMP (or a fault) reaches the robot; telemetry reports it.
+        damp = codec.CommandEncoder().envelope(codec.mode("DAMP")).SerializeToString()
+        robot.handle_command(damp, codec.now_us())
+        with pytest.raises(RobotWentLimp, match="went to DAMP during the motion"):
+            await asyncio.wait_for(task, BOUND_S)
+        await settle(robot, len(sent) + 1)
+    assert sent[-1].final and last_velocity(robot) == (0.0, 0.0, 0.0)
+    assert RobotWentLimp.exit_code == 1
