@@ -8,14 +8,16 @@ one `{"summary": {...}}` object, on stdout.
 
 from __future__ import annotations
 
+import contextlib
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING
 
 from rich.live import Live
 from rich.text import Text
 
 from asimov_cli.commands.output import stderr_console, write_line
+from asimov_cli.commands.signals import exit_code_for
 from asimov_cli.model.text import escape_control
 
 if TYPE_CHECKING:
@@ -95,6 +97,29 @@ class MotionStatus:
         """One closing line on stderr (after the live line is gone); room text escaped."""
         self.__exit__()
         self._console.print(Text(escape_control(line)))
+
+
+@contextlib.contextmanager
+def reporting(result: MotionResult, as_json: bool, summarize: Callable[[], None]) -> Iterator[None]:
+    """Around a motion: on every way out, the closing line and (with --json) the summary.
+
+    The summary carries the exit code the command is about to end with.
+    """
+    from asimov_cli.motion.ending import describe_ending
+
+    code = 0
+    try:
+        yield
+    except BaseException as error:
+        code = exit_code_for(error)
+        if result.reason == "not started":
+            result.reason = describe_ending(error)
+        raise
+    finally:
+        if result.commands or result.final_sequence is not None:
+            summarize()
+        if as_json:
+            write_line(json.dumps(summary_record(result, code), separators=(",", ":")))
 
 
 def json_sink(as_json: bool) -> Callable[[Sent], None]:

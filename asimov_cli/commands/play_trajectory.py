@@ -18,12 +18,13 @@ import typer
 from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import run_async, user_errors, write_line
-from asimov_cli.commands.signals import exit_code_for, run_motion
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.motion import limits
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
+    from asimov_cli.motion.ending import Sent
     from asimov_cli.motion.trajectory_file import Keyframes
     from asimov_cli.motion.trajectory_plan import TrajectoryPlan
     from asimov_cli.motion.trajectory_stream import PlayOptions
@@ -169,35 +170,24 @@ def _load(
 async def _play(
     conn: ConnectionOptions, keyframes: Keyframes, options: PlayOptions, as_json: bool
 ) -> None:
-    from asimov_cli.commands.motion_output import json_sink, summary_record
+    from asimov_cli.commands.motion_output import json_sink, reporting
     from asimov_cli.commands.trajectory_view import TrajectoryProgress, play_summary
-    from asimov_cli.motion.ending import MotionResult, describe_ending
+    from asimov_cli.motion.ending import MotionResult
     from asimov_cli.motion.trajectory_stream import plan_from_robot, play
 
     result = MotionResult()
     emit = json_sink(as_json)
-    code = 0
     plan: TrajectoryPlan | None = None
-    try:
+    with reporting(result, as_json, lambda: play_summary(plan, result)):
         async with open_session(conn) as robot:
             plan = await plan_from_robot(robot, keyframes, options, conn.discovery_timeout)
             with TrajectoryProgress(plan, options.hold) as progress:
 
-                def on_send(sent: object) -> None:
-                    emit(sent)  # type: ignore[arg-type]
-                    progress.update(sent)  # type: ignore[arg-type]
+                def on_send(sent: Sent) -> None:
+                    emit(sent)
+                    progress.update(sent)
 
                 await play(robot, plan, hold=options.hold, on_send=on_send, result=result)
-    except BaseException as error:
-        code = exit_code_for(error)
-        if result.reason == "not started":
-            result.reason = describe_ending(error)
-        raise
-    finally:
-        if result.commands or result.final_sequence is not None:
-            play_summary(plan, result)
-        if as_json:
-            write_line(json.dumps(summary_record(result, code), separators=(",", ":")))
 
 
 async def _play_stored(

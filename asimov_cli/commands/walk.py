@@ -6,15 +6,14 @@ opens the session, runs it and shows what happened.
 
 from __future__ import annotations
 
-import json
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import user_errors, write_line
-from asimov_cli.commands.signals import exit_code_for, run_motion
+from asimov_cli.commands.output import user_errors
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.motion import limits
 from asimov_cli.session.errors import UsageError
@@ -125,23 +124,22 @@ async def _walk(
     from asimov_cli.commands.motion_output import (
         MotionStatus,
         json_sink,
-        summary_record,
+        reporting,
         walk_line,
         walk_summary,
     )
     from asimov_cli.motion import walk as motion
-    from asimov_cli.motion.ending import MotionResult, describe_ending
+    from asimov_cli.motion.ending import MotionResult
 
     result = MotionResult()
     emit = json_sink(as_json)
-    code = 0
     with MotionStatus(walk_line) as status:
 
         def on_send(sent: Sent) -> None:
             emit(sent)
             status.update(sent)
 
-        try:
+        with reporting(result, as_json, lambda: status.note(walk_summary(velocity, result))):
             async with open_session(conn) as robot:
                 await motion.walk(
                     robot,
@@ -152,13 +150,3 @@ async def _walk(
                     on_send=on_send,
                     result=result,
                 )
-        except BaseException as error:
-            code = exit_code_for(error)
-            if result.reason == "not started":
-                result.reason = describe_ending(error)
-            raise
-        finally:
-            if result.commands or result.final_sequence is not None:
-                status.note(walk_summary(velocity, result))
-            if as_json:
-                write_line(json.dumps(summary_record(result, code), separators=(",", ":")))
