@@ -141,8 +141,11 @@ async def test_commands_arrive_byte_exact(livekit: harness.LiveKitServer, room_n
             assert received is not None
             assert received.payload == sent.SerializeToString()
             assert received.command.timestamp_us == sent.timestamp_us
-        first = walk.sequence  # seeded from the clock, then one up per command
-        assert [c.command.sequence for c in runner.robot.commands] == [first, first + 1, first + 2]
+        # Clock-seeded: rising, each at least the clock (10 ms units) when it was sent.
+        sequences = [c.command.sequence for c in runner.robot.commands]
+        assert sequences == [walk.sequence, arms.sequence, damp.sequence]
+        assert sequences == sorted(set(sequences))
+        assert all(c.sequence >= c.timestamp_us // 10_000 & 0xFFFFFFFF for c in (walk, arms, damp))
         got_walk = command_for(runner, walk.sequence)
         assert got_walk is not None and got_walk.kind == "velocity"
         assert got_walk.command.velocity.vx == pytest.approx(0.3)
