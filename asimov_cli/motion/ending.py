@@ -59,6 +59,34 @@ class MotionResult:
     final_skipped: str | None = None  # why no final command was sent, when one was not
 
 
+class SendLog:
+    """Reports each command a motion sends to `on_send` as a Sent, timed from the motion's start.
+
+    `length_s` is how long the motion is planned to run (None: until stopped),
+    from which each Sent's time left is derived.
+    """
+
+    def __init__(
+        self, session: RobotSession, on_send: Callable[[Sent], None], length_s: float | None
+    ) -> None:
+        self.session = session
+        self.on_send = on_send
+        self.length_s = length_s
+        self.start = time.monotonic()
+
+    @property
+    def elapsed_s(self) -> float:
+        """Seconds since the motion started."""
+        return time.monotonic() - self.start
+
+    def __call__(self, command: pb.CloudCommand, final: bool = False) -> None:
+        elapsed = self.elapsed_s
+        remaining = None if self.length_s is None else max(0.0, self.length_s - elapsed)
+        latest = self.session.latest
+        mode = latest.mode if latest is not None else RobotMode.UNKNOWN
+        self.on_send(Sent(command, elapsed, remaining, mode, self.session.age_s, final))
+
+
 async def confirm_applied(session: RobotSession, sequence: int) -> bool | None:
     """Wait up to CONFIRM_S for telemetry to report `sequence` (or a later one) as applied.
 

@@ -34,22 +34,18 @@ class MotionGuard:
         self._interruptions = session.interruption_count
         self._was_active = False  # seen in STAND or MOVE since the motion started
         self.went_limp = False
-        self._see_mode()
+        self.check_mode()
 
     def check_mode(self) -> None:
         """Update `went_limp` from the latest frame, without raising."""
-        self._see_mode()
-
-    def _see_mode(self) -> RobotMode | None:
         latest = self.session.latest
         if latest is None:
-            return None
+            return
         mode = latest.mode
         if mode in (RobotMode.STAND, RobotMode.MOVE):
             self._was_active = True
         elif mode is RobotMode.DAMP and self._was_active:
             self.went_limp = True
-        return mode
 
     def check(self) -> None:
         """Raise the reason this motion must end now, if there is one."""
@@ -62,7 +58,7 @@ class MotionGuard:
                 f"the link to the robot was interrupted ({session.last_interruption}); "
                 "motion ended and is not resumed"
             )
-        self._see_mode()
+        self.check_mode()
         if self.went_limp:
             raise RobotWentLimp(
                 "the robot went to DAMP during the motion (see `asimov alerts`); motion ended"

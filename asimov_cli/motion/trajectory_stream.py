@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from asimov_cli.model.joints import JOINT_COUNT
 from asimov_cli.model.modes import RobotMode
-from asimov_cli.motion.ending import MotionResult, Sent, describe_ending, send_final
+from asimov_cli.motion.ending import MotionResult, SendLog, Sent, describe_ending, send_final
 from asimov_cli.motion.guard import MotionGuard
 from asimov_cli.motion.limits import TRAJECTORY_MAX_RATE_HZ, TRAJECTORY_MIN_RATE_HZ
 from asimov_cli.motion.trajectory_file import Keyframes
@@ -109,16 +109,8 @@ async def play(
     guard = MotionGuard(session)
     period = plan.segment_duration_s
     count = plan.segment_count
-    start = time.monotonic()
+    sent = SendLog(session, on_send, None if hold else count * period)
     attempted = False
-
-    def sent(command: pb.CloudCommand, final: bool = False) -> None:
-        elapsed = time.monotonic() - start
-        latest = session.latest
-        mode = latest.mode if latest is not None else RobotMode.UNKNOWN
-        remaining = None if hold else max(0.0, count * period - elapsed)
-        on_send(Sent(command, elapsed, remaining, mode, session.age_s, final))
-
     try:
         tick = 0
         while tick < count or hold:
@@ -128,15 +120,15 @@ async def play(
             result.commands += 1
             sent(command)
             tick += 1
-            await guard.pause(start + tick * period - time.monotonic() - TIMER_LEAD_S)
+            await guard.pause(sent.start + tick * period - time.monotonic() - TIMER_LEAD_S)
         result.reason = "done"
     except BaseException as error:
         result.reason = describe_ending(error)
-        result.elapsed_s = time.monotonic() - start
+        result.elapsed_s = sent.elapsed_s
         if attempted and not _limp(guard, result):
             await send_final(session, codec.mode("STAND"), result, sent, cause=error)
         raise
-    result.elapsed_s = time.monotonic() - start
+    result.elapsed_s = sent.elapsed_s
     if not _limp(guard, result):
         await send_final(session, codec.mode("STAND"), result, sent, cause=None)
 

@@ -18,7 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from asimov_cli.model.modes import RobotMode
-from asimov_cli.motion.ending import MotionResult, Sent, describe_ending, send_final
+from asimov_cli.motion.ending import MotionResult, SendLog, Sent, describe_ending, send_final
 from asimov_cli.motion.guard import MotionGuard
 from asimov_cli.motion.limits import (
     SDK_CAP_VX,
@@ -115,35 +115,27 @@ async def walk(
     refuse_damp(frame.mode, "any velocity")
     guard = MotionGuard(session)
     period = 1.0 / rate_hz
-    start = time.monotonic()
+    sent = SendLog(session, on_send, duration_s)
     attempted = False
-
-    def sent(command: pb.CloudCommand, final: bool = False) -> None:
-        elapsed = time.monotonic() - start
-        remaining = None if duration_s is None else max(0.0, duration_s - elapsed)
-        latest = session.latest
-        mode = latest.mode if latest is not None else RobotMode.UNKNOWN
-        on_send(Sent(command, elapsed, remaining, mode, session.age_s, final))
-
     try:
         ticks = 0
-        while duration_s is None or time.monotonic() - start < duration_s:
+        while duration_s is None or sent.elapsed_s < duration_s:
             guard.check()
             attempted = True
             command = await session.send(velocity)
             result.commands += 1
             sent(command)
             ticks += 1
-            next_at = start + ticks * period
+            next_at = sent.start + ticks * period
             if duration_s is not None:
-                next_at = min(next_at, start + duration_s)
+                next_at = min(next_at, sent.start + duration_s)
             await guard.pause(next_at - time.monotonic())
         result.reason = "done"
     except BaseException as error:
         result.reason = describe_ending(error)
-        result.elapsed_s = time.monotonic() - start
+        result.elapsed_s = sent.elapsed_s
         if attempted:
             await send_final(session, codec.zero_velocity(), result, sent, cause=error)
         raise
-    result.elapsed_s = time.monotonic() - start
+    result.elapsed_s = sent.elapsed_s
     await send_final(session, codec.zero_velocity(), result, sent, cause=None)

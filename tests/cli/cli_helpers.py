@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 
 from typer.testing import Result
 
@@ -38,3 +39,30 @@ def spawn(args: Sequence[str], env: Mapping[str, str] | None = None) -> subproce
         env={**os.environ, **(env or {})},
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
+
+
+@dataclass(frozen=True)
+class Signalled:
+    """A child that printed NDJSON, got a signal, and ended: what it printed before and after."""
+
+    returncode: int
+    before: list[dict[str, object]]
+    after: list[dict[str, object]]
+    stderr: bytes
+
+
+def signal_after(args: Sequence[str], lines: int, signum: signal.Signals) -> Signalled:
+    """Spawn `asimov ARGS`, read `lines` NDJSON lines, send `signum`, wait (bounded) for the end.
+
+    The child is killed if the test fails on the way, so no process outlives it.
+    """
+    with spawn(args) as child:
+        assert child.stdout is not None
+        try:
+            before = [json.loads(child.stdout.readline()) for _ in range(lines)]
+            child.send_signal(signum)
+            out, err = child.communicate(timeout=30)
+        finally:
+            if child.poll() is None:
+                child.kill()
+    return Signalled(child.returncode, before, ndjson(out.decode()), err)

@@ -7,7 +7,7 @@ import signal
 from pathlib import Path
 
 import pytest
-from cli_helpers import FAST, Run, ndjson, spawn
+from cli_helpers import FAST, Run, ndjson, signal_after
 
 from asimov_cli.sim import SimRobot
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -83,39 +83,24 @@ def test_stale_telemetry_mid_trajectory_sends_stand_at_once(
 
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_mid_trajectory_sends_stand(signum: signal.Signals, code: int) -> None:
-    with spawn([*FAST, "play-trajectory", POSE, "--json"]) as child:
-        assert child.stdout is not None
-        try:
-            for _ in range(5):
-                assert json.loads(child.stdout.readline())["sent"] == "trajectory"
-            child.send_signal(signum)
-            out, err = child.communicate(timeout=30)
-        finally:
-            if child.poll() is None:
-                child.kill()
-    assert child.returncode == code, err
-    *sent, summary = ndjson(out.decode())
+    ended = signal_after([*FAST, "play-trajectory", POSE, "--json"], 5, signum)
+    assert all(line["sent"] == "trajectory" for line in ended.before)
+    assert ended.returncode == code, ended.stderr
+    *sent, summary = ended.after
     assert sent[-1]["final"] is True and sent[-1]["mode"] == "MODE_STAND"
     assert all(line["sent"] == "trajectory" for line in sent[:-1])
     assert summary["summary"]["reason"] == "interrupted"  # type: ignore[index]
-    assert b"Traceback" not in err
+    assert b"Traceback" not in ended.stderr
 
 
 def test_hold_keeps_streaming_the_final_pose_until_ctrl_c(tmp_path: Path) -> None:
     short = tmp_path / "nod.csv"
     short.write_text("t,Neck_Pitch\n0.0,0.0\n0.4,0.1\n")
-    with spawn([*FAST, "play-trajectory", str(short), "--hold", "--json"]) as child:
-        assert child.stdout is not None
-        try:
-            lines = [json.loads(child.stdout.readline()) for _ in range(150)]  # 3 s at 50 Hz
-            child.send_signal(signal.SIGINT)
-            out, err = child.communicate(timeout=30)
-        finally:
-            if child.poll() is None:
-                child.kill()
-    assert child.returncode == 130, err
-    assert all(line["sent"] == "trajectory" and not line["final"] for line in lines)
-    *rest, summary = ndjson(out.decode())
+    args = [*FAST, "play-trajectory", str(short), "--hold", "--json"]
+    ended = signal_after(args, 150, signal.SIGINT)  # 3 s at 50 Hz, well past the 0.4 s
+    assert ended.returncode == 130, ended.stderr
+    assert all(line["sent"] == "trajectory" and not line["final"] for line in ended.before)
+    *rest, summary = ended.after
     assert rest[-1]["mode"] == "MODE_STAND" and rest[-1]["final"] is True
     assert summary["summary"]["reason"] == "interrupted"  # type: ignore[index]
 

@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 import pytest
-from cli_helpers import FAST, Run, ndjson, spawn
+from cli_helpers import FAST, Run, ndjson, signal_after, spawn
 
 from asimov_cli.sim import SimRobot
 
@@ -130,22 +130,14 @@ def test_stale_telemetry_stops_the_walk_with_a_zero_and_exit_1(
     ("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129)]
 )
 def test_a_signal_ends_the_walk_with_a_zero(signum: signal.Signals, code: int) -> None:
-    with spawn([*FAST, "walk", "--vx", "0.2", "--hold", "--json"]) as child:
-        assert child.stdout is not None
-        try:
-            first = json.loads(child.stdout.readline())
-            assert first["vx"] == 0.2 and first["final"] is False
-            child.send_signal(signum)
-            out, err = child.communicate(timeout=30)
-        finally:
-            if child.poll() is None:
-                child.kill()
-    assert child.returncode == code, err
-    *sent, summary = ndjson(out.decode())
+    ended = signal_after([*FAST, "walk", "--vx", "0.2", "--hold", "--json"], 1, signum)
+    assert ended.before[0]["vx"] == 0.2 and ended.before[0]["final"] is False
+    assert ended.returncode == code, ended.stderr
+    *sent, summary = ended.after
     assert sent[-1]["final"] is True and sent[-1]["vx"] == 0.0
     assert summary["summary"]["reason"] == "interrupted"  # type: ignore[index]
     assert summary["summary"]["exit_code"] == code  # type: ignore[index]
-    assert b"Traceback" not in err
+    assert b"Traceback" not in ended.stderr
 
 
 @pytest.mark.parametrize(
