@@ -154,20 +154,30 @@ async def send_final(
         raise asyncio.CancelledError
 
 
-def _send_again(session: RobotSession, result: MotionResult, deadline: float) -> bool:
-    """True when a sent final command should go again.
+async def _send_again(
+    session: RobotSession, sequence: int, result: MotionResult, deadline: float
+) -> bool:
+    """True when a sent final command should go again; updates `result.final_confirmed`.
 
-    That is when the robot reports what it applies, its telemetry is fresh (so the
-    silence is about this command, not the link), it has not applied the command,
-    it is not limp (in DAMP it applies no motion) and there is time left. A
-    "reliable" packet sent while the SDK resumes a dropped connection can be lost
-    without an error, while telemetry keeps flowing; this repairs such a loss.
+    It goes again when the robot reports what it applies, has not applied it, is
+    not limp (in DAMP it applies no motion) and there is time left. A "reliable"
+    packet sent while the SDK resumes a dropped connection can be lost without an
+    error; this repairs such a loss. While telemetry is not fresh the silence may
+    be the link's, not the command's: wait (up to the session's `lost_after`) for
+    telemetry to come back and look again before deciding, but no longer, so a
+    robot that is gone for good does not hold the command up.
     """
-    if result.final_confirmed is not False or time.monotonic() + RETRY_S >= deadline:
-        return False
-    latest = session.latest
-    fresh = session.health is LinkHealth.FRESH
-    return fresh and latest is not None and latest.mode is not RobotMode.DAMP
+    while result.final_confirmed is False and time.monotonic() + RETRY_S < deadline:
+        if session.health is LinkHealth.FRESH:
+            latest = session.latest
+            return latest is not None and latest.mode is not RobotMode.DAMP
+        wait_s = min(session.lost_after, deadline - time.monotonic())
+        try:
+            await session.wait_for_telemetry(wait_s)
+        except AsimovError:
+            return False
+        result.final_confirmed = await confirm_applied(session, sequence)
+    return False
 
 
 async def _deliver_final(
@@ -193,7 +203,7 @@ async def _deliver_final(
         result.final_sends += 1
         sent(command, True)
         result.final_confirmed = await confirm_applied(session, command.sequence)
-        if not _send_again(session, result, deadline):
+        if not await _send_again(session, command.sequence, result, deadline):
             return
     what = "zero velocity" if isinstance(body, pb.VelocityCommand) else "STAND"
     result.final_error = last_error

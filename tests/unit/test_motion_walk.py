@@ -200,3 +200,22 @@ async def test_a_robot_that_goes_limp_mid_walk_ends_it() -> None:
         await settle(robot, len(sent) + 1)
     assert sent[-1].final and last_velocity(robot) == (0.0, 0.0, 0.0)
     assert RobotWentLimp.exit_code == 1
+
+
+async def test_a_final_zero_lost_while_telemetry_paused_is_sent_again_once_it_is_back() -> None:
+    link = BreakableLink()
+    robot = SimRobot(SimConfig(telemetry_hz=50.0))
+    async with SimRunner(robot, link.robot) as runner, RobotSession(link.client) as session:
+        result, sent = MotionResult(), []
+        task = start_walk(session, result, sent)
+        await until_sent(sent, 3)
+        link.lose_next = 1  # no await before the cancel: the final zero is the one lost
+        runner.pause_telemetry()  # and the link goes quiet, as during an SDK resume
+        task.cancel()
+        await asyncio.sleep(1.0)  # past the 0.5 s confirmation window, telemetry stale
+        runner.resume_telemetry()
+        with pytest.raises(asyncio.CancelledError):
+            await asyncio.wait_for(task, BOUND_S)
+        await settle(robot, 1)
+    assert result.final_sends == 2 and result.final_confirmed is True
+    assert last_velocity(robot) == (0.0, 0.0, 0.0)
