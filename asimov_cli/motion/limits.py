@@ -31,3 +31,19 @@ lost for good (the robot left and did not return) ends the retries at once."""
 TRAJECTORY_RATE_HZ = 50.0  # what the robot's trajectory sessions expect (facts §3)
 TRAJECTORY_MIN_RATE_HZ = 20.0  # a 50 ms gap: a quarter of the 200 ms session timeout
 TRAJECTORY_MAX_RATE_HZ = 100.0  # the cross-process sequence rule holds up to 100 commands/s
+
+# The dashboard's keyboard teleop (asimov_cli/motion/teleop.py).
+TELEOP_RATE_HZ = WALK_RATE_HZ  # a held key re-sends its velocity as walk does
+TELEOP_TAP_S = 0.7
+"""How long one key press moves the robot when no repeat (or release) follows: a tap.
+
+Longer than terminals' usual auto-repeat delay (0.25–0.66 s; X11's default is
+the longest), so a key held down moves without a stutter before its first
+repeat arrives."""
+TELEOP_FIRST_REPEAT_S = 0.9
+"""A second press of a key this soon after the first counts as its first auto-repeat."""
+TELEOP_DEADMAN_S = 0.3
+"""Once a key repeats, it counts as released this long after its last repeat (a deadman)."""
+TELEOP_SPEED_STEPS = (0.25, 0.5, 0.75, 1.0)
+"""The speed scale's steps, as fractions of the soft limits (the walk command's)."""
+TELEOP_DEFAULT_STEP = 1  # half the soft limits: 0.2 m/s forward with the SDK caps
