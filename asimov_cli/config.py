@@ -26,6 +26,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from asimov_cli.config_dir import config_dir
 from asimov_cli.session.errors import UsageError
 
 DEFAULT_CONNECT_TIMEOUT_S = 10.0
@@ -42,7 +43,6 @@ ENV_API_SECRET = "LIVEKIT_API_SECRET"
 ENV_ROOM = "ASIMOV_ROOM"
 ENV_ROBOT = "ASIMOV_ROBOT"
 ENV_PROFILE = "ASIMOV_PROFILE"
-ENV_CONFIG_DIR = "ASIMOV_CONFIG_DIR"
 
 _TEXT_KEYS = ("url", "room", "token", "api_key", "api_secret", "robot")
 _NUMBER_KEYS = ("connect_timeout", "discovery_timeout", "rejoin_timeout")
@@ -128,12 +128,7 @@ class ProfileFile:
 
 def profile_path(env: Mapping[str, str]) -> Path:
     """`$ASIMOV_CONFIG_DIR/profiles.toml`, else the user config dir's (e.g. ~/.config/asimov)."""
-    directory = env.get(ENV_CONFIG_DIR)
-    if not directory:
-        import platformdirs
-
-        directory = platformdirs.user_config_dir("asimov")
-    return Path(directory) / PROFILE_FILE_NAME
+    return config_dir(env) / PROFILE_FILE_NAME
 
 
 def load_profile_file(path: Path) -> ProfileFile | None:
