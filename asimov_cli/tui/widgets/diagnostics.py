@@ -1,0 +1,119 @@
+"""The diagnostics panel: ONNX timing, the CAN bus table, connection flags, the last EdgeError."""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+
+from rich.text import Text
+
+from asimov_cli.tui.board import Board
+from asimov_cli.tui.readings import DiagnosticsNote, ErrorNote
+from asimov_cli.tui.widgets.panel import (
+    LABEL_STYLE,
+    MUTED_STYLE,
+    BoardPanel,
+    age,
+    count,
+    number,
+    safe,
+)
+
+MAX_BUSES_SHOWN = 8
+"""CAN buses listed at most; a robot reporting more gets a `… n more` line."""
+_LABEL_WIDTH = 6
+_BUS_HEADER = f"{'can':<{_LABEL_WIDTH}}{'bus':>3} {'sent':>7} {'recv':>7} {'err':>6} {'off':>6}"
+
+
+def _ago(seconds: float) -> str:
+    return age(seconds, tenths=False)
+
+
+def _label(out: Text, name: str) -> None:
+    out.append(f"\n{name:<{_LABEL_WIDTH}}", style=LABEL_STYLE)
+
+
+class DiagnosticsPanel(BoardPanel):
+    """ONNX avg/max/count, CAN sent/received/errors/bus-offs, edge flags, controller, last error."""
+
+    PANEL_ID = "diagnostics"
+    TITLE = "Diagnostics"
+    TRACKS_LINK = False  # events come on their own channel
+    REFRESH_S = 1.0
+
+    def _urgent_key(self, board: Board, now_mono: float) -> Hashable:
+        return board.events
+
+    def _view_key(self, board: Board, now_mono: float) -> Hashable:
+        note, error = board.diagnostics, board.last_error
+        return (
+            None if note is None else _ago(now_mono - note.at_mono),
+            None if error is None else _ago(now_mono - error.at_mono),
+        )
+
+    def _build(self, board: Board, now_mono: float) -> Text:
+        out = Text()
+        note = board.diagnostics
+        if note is None:
+            out.append("waiting for diagnostics", style=MUTED_STYLE)
+        else:
+            self._diagnostics(note, now_mono, out)
+        if board.last_error is not None:
+            self._error(board.last_error, now_mono, out)
+        return out
+
+    @staticmethod
+    def _diagnostics(note: DiagnosticsNote, now_mono: float, out: Text) -> None:
+        diag = note.diagnostics
+        out.append(f"{'onnx':<{_LABEL_WIDTH}}", style=LABEL_STYLE)
+        out.append("avg ")
+        out.append_text(number(diag.onnx_avg_ms, 8, 2, pad=False))
+        out.append(" max ")
+        out.append_text(number(diag.onnx_max_ms, 8, 2, pad=False))
+        out.append(f" ms n {count(diag.onnx_count)}")
+        out.append(f" {_ago(now_mono - note.at_mono)} ago", style=MUTED_STYLE)
+        buses = list(diag.can_health)
+        if not buses:
+            _label(out, "can")
+            out.append("no buses reported", style="yellow")
+        else:
+            out.append("\n" + _BUS_HEADER, style=LABEL_STYLE)
+            for index, bus in enumerate(buses[:MAX_BUSES_SHOWN]):
+                out.append(f"\n{'':<{_LABEL_WIDTH}}{index:>3} ")
+                out.append(f"{count(bus.frames_sent):>7} {count(bus.frames_received):>7} ")
+                out.append(f"{count(bus.errors):>6}", style="yellow" if bus.errors else "")
+                out.append(" ")
+                out.append(f"{count(bus.bus_offs):>6}", style="bold red" if bus.bus_offs else "")
+            if len(buses) > MAX_BUSES_SHOWN:
+                out.append(f"\n{'':<{_LABEL_WIDTH}}… {len(buses) - MAX_BUSES_SHOWN} more buses")
+        _label(out, "flags")
+        for index, (name, on, matters) in enumerate(
+            (
+                ("provisioned", diag.provisioned, True),
+                ("cloud", diag.cloud_connected, True),
+                ("BLE", diag.ble_connected, False),
+                ("camera", diag.camera_active, False),
+                ("mic", diag.mic_active, False),
+            )
+        ):
+            if index:
+                out.append(" ")
+            if on:
+                out.append(f"{name}✓", style="green")
+            else:
+                out.append(f"{name}✗", style="yellow" if matters else MUTED_STYLE)
+        _label(out, "ctrl")
+        if diag.controller:
+            out.append_text(safe(diag.controller))
+        else:
+            out.append("none", style=MUTED_STYLE)
+
+    @staticmethod
+    def _error(error: ErrorNote, now_mono: float, out: Text) -> None:
+        _label(out, "error")
+        out.append_text(safe(error.subsystem, "bold red"))
+        out.append(" ")
+        out.append_text(safe(error.code, "red"))
+        if error.message:
+            out.append(": ")
+            out.append_text(safe(error.message))
+        out.append(f"  {_ago(now_mono - error.at_mono)} ago", style=MUTED_STYLE)

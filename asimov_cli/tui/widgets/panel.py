@@ -1,0 +1,206 @@
+"""`BoardPanel`, the base of every dashboard panel, and the text helpers they share.
+
+A panel is a Static that shows one Rich `Text` built from a `Board`. Every
+string that could come from the robot or its room goes through `safe`
+(control characters escaped) and is appended as plain text, never as markup.
+A number the wire should not carry (NaN, infinity, one too wide for its
+column) is shown as such, in INVALID_STYLE.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable
+from typing import ClassVar
+
+from rich.console import OverflowMethod
+from rich.text import Span, Text
+from textual.widgets import Static
+
+from asimov_cli.model.state import LinkHealth
+from asimov_cli.model.text import escape_control
+from asimov_cli.tui.board import Board
+
+INVALID_STYLE = "bold magenta"
+LABEL_STYLE = "bold"
+MUTED_STYLE = "dim"
+
+
+MAX_ROBOT_TEXT = 160
+"""Robot strings are cut to this many characters: a panel is a glance, `asimov tail` has it all."""
+
+
+def safe(text: str, style: str = "", limit: int = MAX_ROBOT_TEXT) -> Text:
+    """Robot- or room-sourced text as Rich Text: cut to `limit`, control characters escaped."""
+    if len(text) > limit:
+        text = text[:limit] + "…"
+    return Text(escape_control(text), style=style)
+
+
+def fit(value: float, width: int, decimals: int, *, sign: bool = False) -> str | None:
+    """`value` right-aligned in `width` columns, fewer decimals if needed; None if it cannot fit.
+
+    None also for NaN and infinity: the caller shows those with `invalid_text`.
+    """
+    if not math.isfinite(value):
+        return None
+    plus = "+" if sign else ""
+    for places in range(decimals, -1, -1):
+        text = f"{value:{plus}.{places}f}"
+        if len(text) <= width:
+            return text.rjust(width)
+    return None
+
+
+def invalid_text(value: float, width: int) -> Text:
+    """A value that cannot be shown as a number of this column: `nan!`, `inf!`, `big!`."""
+    if math.isnan(value):
+        word = "nan!"
+    elif math.isinf(value):
+        word = "inf!" if value > 0 else "-inf!"
+    else:
+        word = "big!"
+    return Text(word.rjust(width), style=INVALID_STYLE)
+
+
+def number(
+    value: float,
+    width: int,
+    decimals: int,
+    style: str = "",
+    *,
+    sign: bool = False,
+    pad: bool = True,
+) -> Text:
+    """A number in at most `width` columns: fitted, or marked invalid (see `fit`).
+
+    `pad=False` drops the alignment spaces, for a number inside a sentence.
+    """
+    text = fit(value, width, decimals, sign=sign)
+    if text is None:
+        return invalid_text(value, width if pad else 0)
+    return Text(text if pad else text.lstrip(), style=style)
+
+
+def age(seconds: float | None, *, tenths: bool = True) -> str:
+    """`0.4s` (`0s` without tenths), `12s`, `3m05s`, `2h05m`; `?` when unknown."""
+    if seconds is None or not math.isfinite(seconds):
+        return "?"
+    seconds = max(0.0, seconds)
+    if seconds < 10 and tenths:
+        return f"{seconds:.1f}s"
+    whole = int(seconds)
+    if whole < 60:
+        return f"{whole}s"
+    if whole < 3600:
+        return f"{whole // 60}m{whole % 60:02d}s"
+    return f"{whole // 3600}h{whole % 3600 // 60:02d}m"
+
+
+def count(value: int) -> str:
+    """A counter in at most 6 columns: `123456`, `5.0M`, `45.6G`, `123T`."""
+    if value < 1_000_000:
+        return str(value)
+    for unit, scale in (("M", 1e6), ("G", 1e9), ("T", 1e12), ("P", 1e15)):
+        scaled = value / scale
+        if scaled < 100:
+            return f"{scaled:.1f}{unit}"
+        if scaled < 1000:
+            return f"{scaled:.0f}{unit}"
+    return f"{value:.0e}"
+
+
+class Lines:
+    """A fast Text builder for the hot panels: strings and their styles, one Text at the end.
+
+    Rich's `Text.append` strips control codes from every piece, which a
+    25-row table rebuilt ten times a second pays for a thousand times a
+    second. This takes the pieces as they are, so give it only text this
+    program made (names, numbers) or text already passed through `safe`.
+    """
+
+    def __init__(self) -> None:
+        self._parts: list[str] = []
+        self._spans: list[Span] = []
+        self._length = 0
+
+    def add(self, piece: str, style: str = "") -> None:
+        """Append `piece`, in `style` when one is given."""
+        end = self._length + len(piece)
+        if style:
+            self._spans.append(Span(self._length, end, style))
+        self._parts.append(piece)
+        self._length = end
+
+    def add_text(self, text: Text) -> None:
+        """Append a Text, keeping its styles."""
+        start = self._length
+        self.add(text.plain, str(text.style) if text.style else "")
+        self._spans.extend(span.move(start) for span in text.spans)
+
+    def text(self, *, no_wrap: bool | None = None, overflow: OverflowMethod | None = None) -> Text:
+        """The Text built so far."""
+        return Text("".join(self._parts), spans=self._spans, no_wrap=no_wrap, overflow=overflow)
+
+
+class BoardPanel(Static):
+    """A panel that re-renders from a Board; subclasses say what they show.
+
+    `show(board, now_mono)` is the one public update method. A subclass gives
+    two keys: `_urgent_key`, the state an operator must see at once (a link
+    gone stale, a motor over a threshold, a new alert), and `_view_key`,
+    everything else it shows (numbers, ages). The panel is rebuilt when the
+    urgent key changes, or when the view key changes and the last rebuild is
+    at least REFRESH_S old; otherwise `show` costs next to nothing.
+    """
+
+    PANEL_ID: ClassVar[str] = ""
+    TITLE: ClassVar[str] = ""
+    TRACKS_LINK: ClassVar[bool] = True
+    """Mark the panel `-stale` / `-lost` while the telemetry it shows is old."""
+    REFRESH_S: ClassVar[float] = 0.0
+    """Numbers and ages are redrawn at most this often (0: on every change).
+
+    Drawing is what costs (Textual renders every line of a changed panel);
+    a calm panel that redraws its numbers twice a second reads better too."""
+
+    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        super().__init__("", id=id or self.PANEL_ID, classes=classes, markup=False)
+        self.border_title = self.TITLE
+        self._urgent_shown: Hashable = object()
+        self._shown_key: Hashable = object()
+        self._built_at: float | None = None
+        self._shape: tuple[int, ...] = ()
+
+    def show(self, board: Board, now_mono: float) -> None:
+        """Re-render from `board` as of `now_mono`, unless nothing shown has changed."""
+        if self.TRACKS_LINK:
+            health = board.health(now_mono)
+            self.set_class(health is LinkHealth.STALE, "-stale")
+            self.set_class(health is LinkHealth.LOST, "-lost")
+        urgent = self._urgent_key(board, now_mono)
+        built_at = self._built_at
+        due = built_at is None or now_mono - built_at >= self.REFRESH_S
+        if not due and urgent == self._urgent_shown:
+            return
+        key = (urgent, self._view_key(board, now_mono))
+        if key == self._shown_key:
+            return
+        self._urgent_shown, self._shown_key, self._built_at = urgent, key, now_mono
+        text = self._build(board, now_mono)
+        # A relayout of the screen costs more than the update itself: only when
+        # the panel's shape (its lines and their lengths) changed.
+        shape = tuple(len(line) for line in text.plain.split("\n"))
+        self.update(text, layout=shape != self._shape)
+        self._shape = shape
+
+    def _urgent_key(self, board: Board, now_mono: float) -> Hashable:
+        """What must show at once when it changes; by default nothing."""
+        return None
+
+    def _view_key(self, board: Board, now_mono: float) -> Hashable:
+        """Everything else the panel would show; by default the board's version."""
+        return board.version
+
+    def _build(self, board: Board, now_mono: float) -> Text:
+        raise NotImplementedError
