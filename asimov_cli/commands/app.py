@@ -19,6 +19,7 @@ from asimov_cli import __version__
 from asimov_cli.commands import (
     alerts,
     damp,
+    dashboard,
     diag,
     options,
     output,
@@ -81,7 +82,7 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-for verb in (tail, alerts, diag, stand, walk, stop, damp, play_trajectory, sim):
+for verb in (tail, alerts, diag, dashboard, stand, walk, stop, damp, play_trajectory, sim):
     verb.register(app)
 
 

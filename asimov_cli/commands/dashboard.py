@@ -1,0 +1,151 @@
+"""`asimov dashboard`: the live terminal view of one robot, with keyboard teleop.
+
+The verb opens the session, builds the back-end (Teleop, Board) and hands it
+to the Textual app (asimov_cli/tui); what is shown and how keys drive lives there.
+SIGTERM, SIGHUP and SIGINT leave the app as its quit key does (a zero first,
+if a velocity was held), with the exit code 128 + the signal.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from asimov_cli.commands.connection import open_session
+from asimov_cli.commands.options import connection_options
+from asimov_cli.commands.output import run_async, user_errors
+from asimov_cli.config import ConnectionOptions
+from asimov_cli.motion import limits
+from asimov_cli.session.errors import UsageError
+
+if TYPE_CHECKING:
+    from asimov_cli.motion.walk import SoftLimits
+    from asimov_cli.session.session import RobotSession
+    from asimov_cli.tui.app import DashboardApp
+    from asimov_cli.tui.thresholds import TempThresholds
+
+LIMITS = "Soft limits"
+LEAVE_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def register(app: typer.Typer) -> None:
+    """Add `dashboard` to the root app."""
+    app.command("dashboard")(dashboard)
+
+
+def dashboard(
+    ctx: typer.Context,
+    view_only: Annotated[
+        bool,
+        typer.Option("--view-only", help="Watch only: every key that would send is disabled."),
+    ] = False,
+    max_vx: Annotated[
+        float | None,
+        typer.Option(
+            "--max-vx",
+            metavar="M/S",
+            help=f"Soft limit for |vx| (default {limits.SDK_CAP_VX:g}); keys drive a step of it.",
+            rich_help_panel=LIMITS,
+        ),
+    ] = None,
+    max_vy: Annotated[
+        float | None,
+        typer.Option(
+            "--max-vy",
+            metavar="M/S",
+            help=f"Soft limit for |vy| (default {limits.SDK_CAP_VY:g}).",
+            rich_help_panel=LIMITS,
+        ),
+    ] = None,
+    max_vyaw: Annotated[
+        float | None,
+        typer.Option(
+            "--max-vyaw",
+            metavar="RAD/S",
+            help=f"Soft limit for |vyaw| (default {limits.SDK_CAP_VYAW:g}).",
+            rich_help_panel=LIMITS,
+        ),
+    ] = None,
+) -> None:
+    """Live view of the robot (joints, mode, alerts, IMU, diagnostics, link) with keyboard teleop.
+
+    Keys: w/s forward/back, a/d left/right, q/e turn (or the arrows), +/- speed,
+    space STOP, t STAND, x DAMP (asks first), ? help, ctrl+c quit. A held key
+    re-sends its velocity at 10 Hz and stops within 0.3 s of its last repeat;
+    nothing moves while telemetry is stale. Temperature thresholds come from
+    dashboard.toml in the config directory. Exit 0 on quit, 1 when the link is
+    lost for good, 129/130/143 on a signal.
+    """
+    from asimov_cli.motion.walk import SoftLimits
+
+    with user_errors():
+        soft = SoftLimits.from_options(max_vx, max_vy, max_vyaw)
+        thresholds = _thresholds()
+        if not (sys.stdin.isatty() and sys.stdout.isatty()):
+            raise UsageError("the dashboard needs a terminal (stdin and stdout)")
+    conn = connection_options(ctx)
+    code = run_async(_dashboard(conn, soft, thresholds, view_only))
+    if code:
+        raise typer.Exit(code)
+
+
+def _thresholds() -> TempThresholds:
+    from asimov_cli.tui.thresholds import load_thresholds
+
+    try:
+        return load_thresholds(os.environ)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+
+
+async def _dashboard(
+    conn: ConnectionOptions, soft: SoftLimits, thresholds: TempThresholds, view_only: bool
+) -> int:
+    async with open_session(conn) as robot:
+        app = build_app(robot, soft, thresholds, view_only, robot_name=conn.target)
+        await run_app(app)
+    if app.exit_error is not None:
+        raise app.exit_error  # shown as one line now that the terminal is restored
+    return app.exit_code
+
+
+def build_app(
+    robot: RobotSession,
+    soft: SoftLimits,
+    thresholds: TempThresholds,
+    view_only: bool,
+    *,
+    robot_name: str,
+) -> DashboardApp:
+    """The dashboard for an open session (the bench builds it the same way)."""
+    from asimov_cli.motion.teleop import Teleop
+    from asimov_cli.tui.app import DashboardApp
+    from asimov_cli.tui.board import Board
+    from asimov_cli.tui.kitty import KittyDriver
+
+    teleop = None if view_only else Teleop(robot, soft)
+    board = Board(thresholds, stale_after=robot.stale_after, lost_after=robot.lost_after)
+    return DashboardApp(robot, board, teleop, robot_name=robot_name, driver_class=KittyDriver)
+
+
+async def run_app(app: DashboardApp, *, headless: bool = False) -> None:
+    """Run `app` until it exits; the leave signals make it leave as its quit key does."""
+    import asyncio
+
+    loop = asyncio.get_running_loop()
+    leaving: set[asyncio.Future[None]] = set()
+
+    def on_signal(signum: int) -> None:
+        leaving.add(asyncio.ensure_future(app.leave(128 + signum)))
+
+    for signum in LEAVE_SIGNALS:
+        loop.add_signal_handler(signum, on_signal, signum)
+    try:
+        await app.run_async(headless=headless)
+    finally:
+        for signum in LEAVE_SIGNALS:
+            loop.remove_signal_handler(signum)

@@ -1,0 +1,301 @@
+"""`DashboardApp`: the live view of one robot, with keyboard teleop.
+
+The command builds the back-end (an open RobotSession, a Teleop or none for
+--view-only, a Board) and hands it to the app; the app never opens a link of
+its own. A SessionFeed reads the session and posts messages; the handlers fold
+them into the Board; a timer repaints the panels at REPAINT_HZ whatever the
+telemetry rate. Keys are declared once in BINDINGS: the footer and the help
+screen come from that list.
+
+Leaving (ctrl+c or ctrl+q, SIGTERM, a link lost for good) goes through
+`leave()`: teleop sends its zero if a velocity was held, waits until it is
+delivered, and only then does the app exit, with `exit_code` and, for the
+command to raise once the terminal is restored, `exit_error`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import ClassVar
+
+from textual import events, on
+from textual.app import App, ComposeResult
+from textual.binding import Binding, BindingType
+from textual.containers import Container, Vertical
+from textual.events import AppBlur
+from textual.widgets import Footer
+
+from asimov_cli.model.modes import RobotMode
+from asimov_cli.motion.teleop import Teleop
+from asimov_cli.session.errors import LinkError
+from asimov_cli.session.session import RobotSession
+from asimov_cli.tui.board import Board, TeleopView
+from asimov_cli.tui.confirm import ConfirmScreen
+from asimov_cli.tui.feed import EventArrived, LinkEnded, SessionFeed, TelemetryReady
+from asimov_cli.tui.help import HelpScreen
+from asimov_cli.tui.kitty import KeyReleased
+from asimov_cli.tui.widgets import (
+    AlertsPanel,
+    DiagnosticsPanel,
+    ImuPanel,
+    JointsPanel,
+    LinkPanel,
+    ModePanel,
+    TeleopPanel,
+)
+from asimov_cli.tui.widgets.panel import BoardPanel
+from asimov_cli.wire import codec
+
+REPAINT_HZ = 10.0
+
+COMMAND_ACTIONS = frozenset({"drive", "stop", "stand", "damp", "faster", "slower"})
+"""Actions that send to the robot: disabled (and hidden) with --view-only."""
+MAIN_SCREEN_ACTIONS = COMMAND_ACTIONS - {"stop"}
+"""Disabled while a question or the help is on screen; space stops from anywhere."""
+
+
+def _drive(key: str, description: str, show: bool = False) -> Binding:
+    return Binding(key, f"drive('{key}')", description, show=show)
+
+
+class DashboardApp(App[int]):
+    """The dashboard: joints, mode, alerts, IMU, diagnostics, link health and teleop."""
+
+    CSS_PATH = "dashboard.tcss"
+    TITLE = "asimov dashboard"
+    ENABLE_COMMAND_PALETTE = False
+
+    BINDINGS: ClassVar[list[BindingType]] = [
+        _drive("w", "forward (vx +)", show=True),
+        _drive("s", "back (vx -)"),
+        _drive("a", "left (vy +)"),
+        _drive("d", "right (vy -)"),
+        _drive("q", "turn left (vyaw +)"),
+        _drive("e", "turn right (vyaw -)"),
+        _drive("up", "forward, as w"),
+        _drive("down", "back, as s"),
+        _drive("left", "left, as a"),
+        _drive("right", "right, as d"),
+        Binding("space", "stop", "STOP (zero now)", priority=True),
+        Binding("plus,equals_sign", "faster", "speed +", key_display="+"),
+        Binding("minus", "slower", "speed -", key_display="-"),
+        Binding("t", "stand", "STAND"),
+        Binding("x", "damp", "DAMP (asks first)"),
+        Binding("question_mark,f1", "help", "help", key_display="?"),
+        Binding("ctrl+c,ctrl+q", "leave", "quit", priority=True, key_display="^c"),
+    ]
+
+    def __init__(
+        self,
+        session: RobotSession | None,
+        board: Board,
+        teleop: Teleop | None,
+        *,
+        robot_name: str = "robot",
+        clock: Callable[[], float] = time.monotonic,
+        repaint_hz: float = REPAINT_HZ,
+        driver_class: type | None = None,
+    ) -> None:
+        super().__init__(driver_class=driver_class)
+        self.session = session
+        self.board = board
+        self.teleop = teleop
+        self.clock = clock
+        self.repaint_hz = repaint_hz
+        self.sub_title = robot_name
+        self.feed = SessionFeed(session, self.post_message) if session is not None else None
+        self.exit_code = 0
+        self.exit_error: BaseException | None = None
+        self.repaints = 0
+        self._leaving = False
+        self._key_times: dict[str, float] = {}
+        self._panels: list[BoardPanel] = []
+        if teleop is not None:
+            teleop.on_change = self._teleop_changed
+
+    # ------------------------------------------------------------ layout
+    def compose(self) -> ComposeResult:
+        with Container(id="panels"):
+            yield JointsPanel(id="joints")
+            with Vertical(id="side"):
+                yield ModePanel(id="mode")
+                yield LinkPanel(id="link")
+                yield TeleopPanel(id="teleop")
+                yield AlertsPanel(id="alerts")
+                yield ImuPanel(id="imu")
+                yield DiagnosticsPanel(id="diagnostics")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self._panels = [
+            self.query_one(kind)
+            for kind in (
+                JointsPanel,
+                ModePanel,
+                LinkPanel,
+                TeleopPanel,
+                AlertsPanel,
+                ImuPanel,
+                DiagnosticsPanel,
+            )
+        ]
+        self._teleop_changed()
+        self.repaint()
+        self.set_interval(1.0 / self.repaint_hz, self.repaint)
+        if self.feed is not None:
+            self.run_worker(self.feed.telemetry(), name="telemetry", group="feed")
+            self.run_worker(self.feed.events(), name="events", group="feed")
+        if self.teleop is not None:
+            self.run_worker(self.teleop.run(), name="teleop", group="teleop")
+
+    def repaint(self) -> None:
+        """Draw every panel from the board (the timer calls this at `repaint_hz`)."""
+        now = self.clock()
+        self.repaints += 1
+        for panel in self._panels:
+            if panel.is_attached:  # not while the app is being torn down
+                panel.show(self.board, now)
+
+    # ---------------------------------------------------- session messages
+    def on_telemetry_ready(self, message: TelemetryReady) -> None:
+        if self.feed is not None:
+            for frame in self.feed.take():
+                self.board.add_telemetry(frame)
+
+    def on_event_arrived(self, message: EventArrived) -> None:
+        self.board.add_event(message.event)
+
+    async def on_link_ended(self, message: LinkEnded) -> None:
+        error = message.error or LinkError("the session to the robot closed")
+        code = getattr(error, "exit_code", 1)
+        await self.leave(code if isinstance(code, int) else 1, error)
+
+    # ----------------------------------------------------------- teleop
+    def _teleop_changed(self) -> None:
+        teleop = self.teleop
+        if teleop is None:
+            self.board.teleop = TeleopView(enabled=False)
+            return
+        status = teleop.status
+        self.board.teleop = TeleopView(
+            enabled=True,
+            speed_scale=teleop.scale,
+            limits=(teleop.limits.vx, teleop.limits.vy, teleop.limits.vyaw),
+            held=status.held,
+            release_mode=("kitty release events" if teleop.keys.real_releases else "key repeat"),
+            last_sent=status.last_sent,
+            banner=status.banner,
+            banner_level=status.banner_level,
+        )
+
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        """Command keys do nothing (and are hidden) with --view-only, or under a question."""
+        if action in COMMAND_ACTIONS and self.teleop is None:
+            return False
+        return not (action in MAIN_SCREEN_ACTIONS and len(self.screen_stack) > 1)
+
+    async def on_event(self, event: events.Event) -> None:
+        if isinstance(event, events.Key) and not event.is_forwarded:
+            # When the key arrived (the driver's input thread stamps it), not when
+            # the app got to it: a busy event loop must not make a held key's
+            # repeats look far apart (let go, then pressed again).
+            self._key_times[event.key] = event.time
+        await super().on_event(event)
+
+    def action_drive(self, key: str) -> None:
+        """A drive key was pressed (or repeated)."""
+        if self.teleop is not None:
+            self.teleop.press(key, at=self._key_times.get(key))
+
+    @on(KeyReleased)
+    def _key_released(self, event: KeyReleased) -> None:
+        if self.teleop is not None:
+            self.teleop.release(event.key)
+            self._teleop_changed()
+
+    def on_app_blur(self, event: AppBlur) -> None:
+        # No key-up reaches an app without focus: let every key go.
+        if self.teleop is not None:
+            self.teleop.release_all()
+
+    def action_stop(self) -> None:
+        """Space: a zero now, and every key dropped until it is let go."""
+        if self.teleop is not None:
+            self.teleop.stop_now()
+            self._teleop_changed()
+            self.repaint()
+
+    def action_faster(self) -> None:
+        if self.teleop is not None:
+            self.teleop.faster()
+            self._teleop_changed()
+
+    def action_slower(self) -> None:
+        if self.teleop is not None:
+            self.teleop.slower()
+            self._teleop_changed()
+
+    async def action_stand(self) -> None:
+        """STAND, sent once (a held velocity is ended with a zero first)."""
+        await self._send_mode("STAND")
+
+    async def action_damp(self) -> None:
+        """DAMP after a confirmation: every joint goes limp and a standing robot falls."""
+        if self.teleop is None:
+            return
+        latest = self.board.latest
+        if latest is not None and latest.mode is RobotMode.DAMP:
+            await self._send_mode("DAMP")
+            return
+        mode = str(latest.mode) if latest is not None else "an unknown mode"
+        question = (
+            f"The robot is in {mode}. DAMP makes every joint limp: a standing robot "
+            "collapses. Send DAMP?"
+        )
+
+        async def answered(yes: bool | None) -> None:
+            if yes:
+                await self._send_mode("DAMP")
+            elif self.teleop is not None:
+                self.teleop.status.say("DAMP not sent")
+                self._teleop_changed()
+
+        self.push_screen(ConfirmScreen(question), answered)
+
+    async def _send_mode(self, mode: codec.ModeName) -> None:
+        teleop, session = self.teleop, self.session
+        if teleop is None or session is None:
+            return
+        await teleop.halt()
+        if mode == "STAND":
+            await teleop.settle()  # a zero retried after STAND would make it walk
+        try:
+            command = await session.send(codec.mode(mode))
+        except Exception as error:  # shown, never a crash: the app stays up
+            teleop.status.say(f"{mode} not sent: {error}", "error")
+        else:
+            self.board.note_mode_command(mode, command.sequence, self.clock())
+            teleop.status.say(f"{mode} sent (seq {command.sequence})")
+        self._teleop_changed()
+
+    def action_help(self) -> None:
+        """The help screen: every key, from BINDINGS."""
+        self.push_screen(HelpScreen(self.BINDINGS, view_only=self.teleop is None))
+
+    # ------------------------------------------------------------ leaving
+    async def action_leave(self) -> None:
+        """Quit: exit 0, after the zero if a velocity was held."""
+        await self.leave(0)
+
+    async def leave(self, code: int, error: BaseException | None = None) -> None:
+        """Stop teleop (a zero if a velocity was held, delivered), then exit with `code`."""
+        if self._leaving:
+            return
+        self._leaving = True
+        self.exit_code, self.exit_error = code, error
+        self.workers.cancel_group(self, "teleop")
+        if self.teleop is not None:
+            await self.teleop.close()
+        self.workers.cancel_group(self, "feed")
+        self.exit(code)
