@@ -288,6 +288,14 @@ class DashboardApp(App[int]):
         """Quit: exit 0, after the zero if a velocity was held."""
         await self.leave(0)
 
+    async def action_quit(self) -> None:
+        """Textual's own quit (its ctrl+q binding) leaves as the quit key does."""
+        await self.leave(0)
+
+    def action_help_quit(self) -> None:
+        """Textual's ctrl+c handler: here ctrl+c quits, as in every other asimov command."""
+        self.call_next(self.leave, 0)
+
     async def leave(self, code: int, error: BaseException | None = None) -> None:
         """Stop teleop (a zero if a velocity was held, delivered), then exit with `code`."""
         if self._leaving:

@@ -15,6 +15,7 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 
+import pytest
 from rich.text import Text
 from textual import events
 from textual.pilot import Pilot
@@ -219,11 +220,12 @@ async def test_view_only_sends_nothing_whatever_is_pressed() -> None:
         assert "VIEW ONLY" in dash.text(TeleopPanel).plain
 
 
-async def test_quitting_while_driving_sends_a_zero_and_exits_0() -> None:
+@pytest.mark.parametrize("key", ["ctrl+c", "ctrl+q"])
+async def test_quitting_while_driving_sends_a_zero_and_exits_0(key: str) -> None:
     async with dashboard() as dash:
         await dash.pilot.press("w")
         await dash.until("driving", lambda: "v+0.20" in kinds(dash.robot.commands))
-        await dash.pilot.press("ctrl+c")
+        await dash.pilot.press(key)
         await dash.until("exit", lambda: dash.app.return_code is not None)
         assert dash.app.return_code == 0
         assert kinds(dash.robot.commands)[-1] == "zero"
