@@ -26,7 +26,7 @@ import asyncio
 import contextlib
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import LinkHealth
@@ -65,10 +65,6 @@ class TeleopStatus:
     last_sent: str = "nothing yet"
     banner: str | None = None
     banner_level: str = "info"  # info, warning or error
-    commands: int = 0
-    zeros: int = 0
-    stopped_at: float | None = None  # monotonic time of the last space stop
-    errors: list[str] = field(default_factory=list)
 
     def say(self, text: str, level: str = "info") -> None:
         """Show `text` in the banner."""
@@ -132,7 +128,7 @@ class Teleop:
         """A real key-up (where the terminal reports them)."""
         if key in DRIVE_KEYS:
             self.keys.release(key)
-            self._poke()
+            self._changed()
 
     def release_all(self) -> None:
         """The terminal lost focus: no key-up will come, so every key counts as let go."""
@@ -142,18 +138,16 @@ class Teleop:
     def faster(self) -> None:
         """One speed step up (at most the soft limits)."""
         self.step = min(self.step + 1, len(TELEOP_SPEED_STEPS) - 1)
-        self._poke()
+        self._changed()
 
     def slower(self) -> None:
         """One speed step down."""
         self.step = max(self.step - 1, 0)
-        self._poke()
+        self._changed()
 
     def stop_now(self) -> None:
         """Space: drop every key and send a zero now, ahead of anything the loop would send."""
-        now = self._clock()
-        self.keys.latch_all(now)
-        self.status.stopped_at = now
+        self.keys.latch_all(self._clock())
         self._end_motion("STOPPED (space)", "warning", always=True)
 
     async def halt(self) -> None:
@@ -173,7 +167,6 @@ class Teleop:
         except AsimovError as error:
             self.status.say(f"zero not sent: {error}", "error")
         else:
-            self.status.zeros += 1
             self.status.last_sent = f"zero seq {command.sequence}"
         self.on_change()
 
@@ -261,7 +254,6 @@ class Teleop:
             self.keys.latch_all(self._clock())
             self._end_motion(f"velocity not sent: {error}", "error")
             return
-        self.status.commands += 1
         v = command.velocity
         self.status.last_sent = f"v {v.vx:+.2f} {v.vy:+.2f} {v.vyaw:+.2f} seq {command.sequence}"
         self.on_change()
@@ -285,8 +277,7 @@ class Teleop:
         self.status.held = None
         if why is not None:
             self.status.say(why, level)
-        self.on_change()
-        self._poke()
+        self._changed()
 
     def _send_zero(self) -> None:
         task = asyncio.ensure_future(self._deliver_zero())
@@ -297,7 +288,6 @@ class Teleop:
         result = MotionResult(reason="teleop")
 
         def sent(command: pb.CloudCommand, final: bool) -> None:
-            self.status.zeros += 1
             self.status.last_sent = f"zero seq {command.sequence}"
             if self.status.banner is not None and self.status.banner.startswith("STOPPED"):
                 self.status.say(f"STOPPED (space): zero sent, seq {command.sequence}", "warning")
@@ -306,12 +296,16 @@ class Teleop:
         try:
             await send_final(self.session, codec.zero_velocity(), result, sent, cause=None)
         except ZeroNotDelivered as error:
-            self.status.errors.append(str(error))
             self.status.say(str(error), "error")
             self.on_change()
 
     def _poke(self) -> None:
         self._wake.set()
+
+    def _changed(self) -> None:
+        """What the dashboard shows changed, and the loop must look again."""
+        self.on_change()
+        self._poke()
 
     # --------------------------------------------------------------- close
     async def close(self) -> None:
@@ -324,8 +318,3 @@ class Teleop:
     def moving(self) -> bool:
         """True while a velocity is held (sent and not yet followed by a zero)."""
         return self._sent is not None
-
-    @property
-    def finals_pending(self) -> bool:
-        """True while a zero is still being delivered."""
-        return bool(self._finals)

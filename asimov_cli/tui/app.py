@@ -212,7 +212,6 @@ class DashboardApp(App[int]):
     def _key_released(self, event: KeyReleased) -> None:
         if self.teleop is not None:
             self.teleop.release(event.key)
-            self._teleop_changed()
 
     def on_app_blur(self, event: AppBlur) -> None:
         # No key-up reaches an app without focus: let every key go.
@@ -222,19 +221,16 @@ class DashboardApp(App[int]):
     def action_stop(self) -> None:
         """Space: a zero now, and every key dropped until it is let go."""
         if self.teleop is not None:
-            self.teleop.stop_now()
-            self._teleop_changed()
+            self.teleop.stop_now()  # its on_change updates the board
             self.repaint()
 
     def action_faster(self) -> None:
         if self.teleop is not None:
             self.teleop.faster()
-            self._teleop_changed()
 
     def action_slower(self) -> None:
         if self.teleop is not None:
             self.teleop.slower()
-            self._teleop_changed()
 
     async def action_stand(self) -> None:
         """STAND, sent once (a held velocity is ended with a zero first)."""
