@@ -18,8 +18,8 @@ import typer
 from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import run_async, user_errors
+from asimov_cli.commands.soft_limit_options import MaxVx, MaxVy, MaxVyaw
 from asimov_cli.config import ConnectionOptions
-from asimov_cli.motion import limits
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
@@ -28,7 +28,6 @@ if TYPE_CHECKING:
     from asimov_cli.tui.app import DashboardApp
     from asimov_cli.tui.thresholds import TempThresholds
 
-LIMITS = "Soft limits"
 LEAVE_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
@@ -43,33 +42,9 @@ def dashboard(
         bool,
         typer.Option("--view-only", help="Watch only: every key that would send is disabled."),
     ] = False,
-    max_vx: Annotated[
-        float | None,
-        typer.Option(
-            "--max-vx",
-            metavar="M/S",
-            help=f"Soft limit for |vx| (default {limits.SDK_CAP_VX:g}); keys drive a step of it.",
-            rich_help_panel=LIMITS,
-        ),
-    ] = None,
-    max_vy: Annotated[
-        float | None,
-        typer.Option(
-            "--max-vy",
-            metavar="M/S",
-            help=f"Soft limit for |vy| (default {limits.SDK_CAP_VY:g}).",
-            rich_help_panel=LIMITS,
-        ),
-    ] = None,
-    max_vyaw: Annotated[
-        float | None,
-        typer.Option(
-            "--max-vyaw",
-            metavar="RAD/S",
-            help=f"Soft limit for |vyaw| (default {limits.SDK_CAP_VYAW:g}).",
-            rich_help_panel=LIMITS,
-        ),
-    ] = None,
+    max_vx: MaxVx = None,
+    max_vy: MaxVy = None,
+    max_vyaw: MaxVyaw = None,
 ) -> None:
     """Live view of the robot (joints, mode, alerts, IMU, diagnostics, link) with keyboard teleop.
 

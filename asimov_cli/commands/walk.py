@@ -14,6 +14,7 @@ from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import user_errors
 from asimov_cli.commands.signals import run_motion
+from asimov_cli.commands.soft_limit_options import MaxVx, MaxVy, MaxVyaw
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.motion import limits
 from asimov_cli.session.errors import UsageError
@@ -21,8 +22,6 @@ from asimov_cli.session.errors import UsageError
 if TYPE_CHECKING:
     from asimov_cli.motion.ending import Sent
     from asimov_cli.wire import edge_cloud_pb2 as pb
-
-LIMITS = "Soft limits"
 
 
 def register(app: typer.Typer) -> None:
@@ -58,34 +57,9 @@ def walk(
             help=f"Re-send rate ({limits.WALK_MIN_RATE_HZ:g}..{limits.WALK_MAX_RATE_HZ:g} Hz).",
         ),
     ] = limits.WALK_RATE_HZ,
-    max_vx: Annotated[
-        float | None,
-        typer.Option(
-            "--max-vx",
-            metavar="M/S",
-            help=f"Soft limit for |vx| (default {limits.SDK_CAP_VX:g}, the maker's SDK cap; "
-            "at most 2).",
-            rich_help_panel=LIMITS,
-        ),
-    ] = None,
-    max_vy: Annotated[
-        float | None,
-        typer.Option(
-            "--max-vy",
-            metavar="M/S",
-            help=f"Soft limit for |vy| (default {limits.SDK_CAP_VY:g}; at most 1).",
-            rich_help_panel=LIMITS,
-        ),
-    ] = None,
-    max_vyaw: Annotated[
-        float | None,
-        typer.Option(
-            "--max-vyaw",
-            metavar="RAD/S",
-            help=f"Soft limit for |vyaw| (default {limits.SDK_CAP_VYAW:g}; at most 2).",
-            rich_help_panel=LIMITS,
-        ),
-    ] = None,
+    max_vx: MaxVx = None,
+    max_vy: MaxVy = None,
+    max_vyaw: MaxVyaw = None,
     as_json: Annotated[
         bool,
         typer.Option("--json", help="NDJSON on stdout: each command sent, then a summary."),

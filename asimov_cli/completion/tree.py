@@ -604,8 +604,8 @@ ROOT: Node = {
                     'multiple': False,
                     'hidden': False,
                     'callback': False,
-                    'zsh_help': 'Soft limit for |vx| (default 0.4); keys drive a step of it.',
-                    'fish_help': 'Soft limit for |vx| (default 0.4); keys drive a step of it.',
+                    'zsh_help': "Soft limit for |vx| (default 0.4, the maker''s SDK cap; at most 2).",
+                    'fish_help': "Soft limit for |vx| (default 0.4, the maker's SDK cap; at most 2).",
                     'complete': {'kind': 'none'},
                 },
                 {
@@ -619,8 +619,8 @@ ROOT: Node = {
                     'multiple': False,
                     'hidden': False,
                     'callback': False,
-                    'zsh_help': 'Soft limit for |vy| (default 0.4).',
-                    'fish_help': 'Soft limit for |vy| (default 0.4).',
+                    'zsh_help': 'Soft limit for |vy| (default 0.4; at most 1).',
+                    'fish_help': 'Soft limit for |vy| (default 0.4; at most 1).',
                     'complete': {'kind': 'none'},
                 },
                 {
@@ -634,8 +634,8 @@ ROOT: Node = {
                     'multiple': False,
                     'hidden': False,
                     'callback': False,
-                    'zsh_help': 'Soft limit for |vyaw| (default 0.8).',
-                    'fish_help': 'Soft limit for |vyaw| (default 0.8).',
+                    'zsh_help': 'Soft limit for |vyaw| (default 0.8; at most 2).',
+                    'fish_help': 'Soft limit for |vyaw| (default 0.8; at most 2).',
                     'complete': {'kind': 'none'},
                 },
                 {
