@@ -35,27 +35,9 @@ from asimov_cli.wire import edge_cloud_pb2 as pb
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "unit"))
 import strategies  # tests/unit's wire strategies
+from frames import WALL_US, frame  # and its hand-made frames
 
-WALL_US = 1_700_000_000_000_000
 CSS = Path(asimov_cli.tui.__file__).with_name("dashboard.tcss")
-
-
-def frame(sequence: int, at_s: float, **fields: object) -> TelemetryFrame:
-    values: dict[str, object] = {
-        "joint_pos": [0.0] * 25,
-        "joint_vel": [0.0] * 25,
-        "joint_current": [1.0] * 25,
-        "joint_temp": [35.0] * 25,
-        "imu_quat": [1.0, 0.0, 0.0, 0.0],
-        "imu_gravity": [0.0, 0.0, -1.0],
-        "imu_gyro": [0.0, 0.0, 0.0],
-        "fw_mode": pb.FW_MODE_STAND,
-    }
-    values.update(fields)
-    message = pb.EdgeTelemetry(
-        sequence=sequence, fw_timestamp_us=42_000_000 + round(at_s * 1e6), **values  # type: ignore[arg-type]
-    )  # fmt: skip
-    return TelemetryFrame(message, WALL_US + round(at_s * 1e6), at_s)
 
 
 def temps_with(index: int, value: float) -> list[float]:

@@ -6,6 +6,7 @@ import math
 
 import pytest
 import strategies
+from frames import WALL_US, frame
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -16,29 +17,6 @@ from asimov_cli.sim import SimConfig, SimRobot
 from asimov_cli.sim.body import Body
 from asimov_cli.tui.board import MAX_CLEARED_ALERTS, Board, TeleopView
 from asimov_cli.wire import edge_cloud_pb2 as pb
-
-WALL_US = 1_700_000_000_000_000
-
-
-def frame(sequence: int, at_s: float, **fields: object) -> TelemetryFrame:
-    """A frame received at `at_s` (monotonic), with 25 joints unless told otherwise."""
-    values: dict[str, object] = {
-        "joint_pos": [0.0] * 25,
-        "joint_vel": [0.0] * 25,
-        "joint_current": [0.0] * 25,
-        "joint_temp": [35.0] * 25,
-        "imu_quat": [1.0, 0.0, 0.0, 0.0],
-        "imu_gravity": [0.0, 0.0, -1.0],
-        "imu_gyro": [0.0, 0.0, 0.0],
-        "fw_mode": pb.FW_MODE_STAND,
-    }
-    values.update(fields)
-    message = pb.EdgeTelemetry(
-        sequence=sequence,
-        fw_timestamp_us=42_000_000 + round(at_s * 1e6),
-        **values,  # type: ignore[arg-type]
-    )
-    return TelemetryFrame(message, WALL_US + round(at_s * 1e6), at_s)
 
 
 def stream(board: Board, hz: float, seconds: float, start_s: float = 0.0, **fields: object) -> int:
