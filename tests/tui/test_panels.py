@@ -13,13 +13,13 @@ from hypothesis import strategies as st
 from rich.console import Console
 from rich.text import Text
 from textual.app import App, ComposeResult
-from textual.containers import Container, Vertical
 
 import asimov_cli.tui
 from asimov_cli.model.alerts import MOTOR_OVERTEMP
 from asimov_cli.model.state import EventFrame, TelemetryFrame
 from asimov_cli.model.text import is_unsafe
 from asimov_cli.sim import SimConfig, SimRobot
+from asimov_cli.tui.app import DashboardApp
 from asimov_cli.tui.board import Board, TeleopView
 from asimov_cli.tui.widgets import (
     AlertsPanel,
@@ -316,33 +316,13 @@ async def test_a_panel_skips_work_and_holds_numbers_back_but_not_urgent_state() 
 
 
 # ------------------------------------------------------------------- layout
-class LayoutApp(App[None]):
-    """The panels composed as the dashboard composes them, with its stylesheet."""
-
-    CSS_PATH = CSS
-
-    def compose(self) -> ComposeResult:
-        with Container(id="panels"):
-            yield JointsPanel(id="joints")
-            with Vertical(id="side"):
-                yield ModePanel(id="mode")
-                yield LinkPanel(id="link")
-                yield TeleopPanel(id="teleop")
-                yield AlertsPanel(id="alerts")
-                yield ImuPanel(id="imu")
-                yield DiagnosticsPanel(id="diagnostics")
-
-
 async def test_every_joint_is_visible_at_120x40_and_at_100x30() -> None:
     board = Board()
     board.add_telemetry(frame(1, 0.0))
     board.add_event(EventFrame(pb.EdgeEvent(diagnostics=pb.EdgeDiagnostics()), WALL_US), 0.0)
     for size in ((120, 40), (100, 30)):
-        app = LayoutApp()
+        app = DashboardApp(None, board, None, clock=lambda: 0.1)  # the real layout, footer too
         async with app.run_test(size=size) as pilot:
-            await pilot.pause()
-            for panel in app.query(BoardPanel):
-                panel.show(board, 0.1)
             await pilot.pause()
             screen = screen_text(app)
             assert "Neck_Pitch" in screen and "L_Hip_Pitch" in screen, size
