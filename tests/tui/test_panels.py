@@ -14,7 +14,6 @@ from rich.console import Console
 from rich.text import Text
 from textual.app import App, ComposeResult
 
-import asimov_cli.tui
 from asimov_cli.model.alerts import MOTOR_OVERTEMP
 from asimov_cli.model.state import EventFrame, TelemetryFrame
 from asimov_cli.model.text import is_unsafe
@@ -36,8 +35,6 @@ from asimov_cli.wire import edge_cloud_pb2 as pb
 sys.path.insert(0, str(Path(__file__).parents[1] / "unit"))
 import strategies  # tests/unit's wire strategies
 from frames import WALL_US, frame  # and its hand-made frames
-
-CSS = Path(asimov_cli.tui.__file__).with_name("dashboard.tcss")
 
 
 def temps_with(index: int, value: float) -> list[float]:
