@@ -17,13 +17,15 @@ LOST_AFTER_S = 2.0
 class TelemetryFrame:
     """One decoded EdgeTelemetry with the time it was received.
 
-    `received_us` is wall-clock µs since the epoch (for output);
-    `received_mono` is the monotonic clock in seconds (for freshness).
+    `received_us` is wall-clock µs since the epoch (for output; in a replay,
+    when the recording received it); `received_mono` is the monotonic clock in
+    seconds (for freshness); `size` is its length on the wire in bytes.
     """
 
     message: pb.EdgeTelemetry
     received_us: int
     received_mono: float
+    size: int = 0
 
     @property
     def mode(self) -> RobotMode:

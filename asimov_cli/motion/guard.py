@@ -12,7 +12,9 @@ starts. Before each command it calls `check()`, which raises when:
   during this motion (a fall, a motor over temperature, a session timeout, or
   someone's `asimov damp`; RobotWentLimp). Sending on would be wrong: the
   firmware accepts a trajectory in DAMP and engages PD on the limp robot;
-- the link is lost for good (the link's own error).
+- the link is lost for good (the link's own error);
+- a tap failed: the recording this motion was writing cannot be written
+  (`session.fault`, RecordingFailed).
 
 Between sends, `pause()` sleeps but wakes at once on a stop, interruption or loss.
 """
@@ -51,6 +53,8 @@ class MotionGuard:
         """Raise the reason this motion must end now, if there is one."""
         session = self.session
         session.raise_if_lost()
+        if session.fault is not None:
+            raise session.fault
         if session.stop_count > self._stops and session.last_stop is not None:
             raise StoppedByPeer(f"stopped by {session.last_stop.sender or 'an unnamed client'}")
         if session.interruption_count > self._interruptions:

@@ -79,3 +79,15 @@ class Interrupted(AsimovError):
         self.signum = signum
         self.exit_code = 128 + signum
         super().__init__(f"interrupted by {signal.Signals(signum).name}")
+
+
+class RecordingFailed(AsimovError):
+    """A recording could not be written (an unwritable path, a full disk); motion was stopped."""
+
+
+class BadRecording(UsageError):
+    """A file given to --replay is not a readable asimov recording (not MCAP, truncated...)."""
+
+
+class ReadOnlySource(UsageError):
+    """A command was asked of a source that cannot take one (a recording); nothing was sent."""

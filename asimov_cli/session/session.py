@@ -16,7 +16,7 @@ import asyncio
 import contextlib
 import time
 from collections import deque
-from collections.abc import AsyncIterator, Callable, Mapping
+from collections.abc import AsyncIterator, Callable, Mapping, Sequence
 from types import TracebackType
 from typing import Generic, TypeVar
 
@@ -30,8 +30,9 @@ from asimov_cli.model.state import (
     TelemetryFrame,
     link_health,
 )
-from asimov_cli.session.errors import LinkError, NotReached
+from asimov_cli.session.errors import AsimovError, LinkError, NotReached, ReadOnlySource
 from asimov_cli.session.notices import STOP_TOPIC, StopRequest, read_stop_notice, stop_notice
+from asimov_cli.session.tap import SessionTap
 from asimov_cli.session.transport import Transport
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -51,6 +52,12 @@ class _Fanout(Generic[T]):
         queue: asyncio.Queue[object] = asyncio.Queue(self._maxsize)
         self._queues.add(queue)
         return queue
+
+    def backlog(self) -> int:
+        return max((queue.qsize() for queue in self._queues), default=0)
+
+    def __len__(self) -> int:
+        return len(self._queues)
 
     def unsubscribe(self, queue: asyncio.Queue[object]) -> None:
         self._queues.discard(queue)
@@ -74,8 +81,10 @@ class RobotSession:
         monotonic: Callable[[], float] = time.monotonic,
         clock_us: Callable[[], int] = codec.now_us,
         joint_limits: Mapping[str, JointLimit | None] | None = None,
+        taps: Sequence[SessionTap] = (),
     ) -> None:
         self.transport = transport
+        self.taps = list(taps)
         self.joint_limits = joint_limits if joint_limits is not None else DEFAULT_LIMITS
         self.stale_after = stale_after
         self.lost_after = lost_after
@@ -98,6 +107,10 @@ class RobotSession:
         self.interruption_count = 0
         self.last_interruption = ""
         self._alarm = asyncio.Event()
+        # A tap that failed (a recording that cannot be written) ends streams and motions.
+        self.fault: AsimovError | None = None
+        # A finite source (a recording) delivered all it had: streams ended, not lost.
+        self.source_ended = False
         self._open = False
         self._closed = False
 
@@ -133,8 +146,10 @@ class RobotSession:
         message = codec.decode_telemetry(payload, self.telemetry_stats)
         if message is None:
             return
-        frame = TelemetryFrame(message, received_us, self._monotonic())
+        frame = TelemetryFrame(message, received_us, self._monotonic(), len(payload))
         self.latest = frame
+        for tap in self._working_taps():
+            self._call_tap(tap.on_telemetry, payload, received_us, message)
         self._telemetry.publish(frame)
         self._wake()
 
@@ -142,6 +157,8 @@ class RobotSession:
         """Decode and fan out one system event; bad bytes are only counted."""
         message = codec.decode_event(payload, self.event_stats)
         if message is not None:
+            for tap in self._working_taps():
+                self._call_tap(tap.on_event, payload, received_us, message)
             self._events.publish(EventFrame(message, received_us))
 
     def on_link_lost(self, error: Exception) -> None:
@@ -164,6 +181,45 @@ class RobotSession:
             self.last_stop = read_stop_notice(payload, sender, self._monotonic())
             self.stop_count += 1
             self._raise_alarm()
+
+    def on_source_ended(self) -> None:
+        """The recording being replayed is over: every stream ends, as at close."""
+        self.source_ended = True
+        self._telemetry.publish(_CLOSED)
+        self._events.publish(_CLOSED)
+        self._wake()
+
+    def backlog(self) -> int:
+        """The most telemetry frames or events any reader has yet to take."""
+        return max(self._telemetry.backlog(), self._events.backlog())
+
+    def readers(self) -> int:
+        """How many telemetry and event streams are open now."""
+        return len(self._telemetry) + len(self._events)
+
+    # ----------------------------------------------------------------- taps
+    def _working_taps(self) -> list[SessionTap]:
+        return self.taps if self.fault is None else []
+
+    def _call_tap(self, method: Callable[[bytes, int, T], None], *args: object) -> None:
+        try:
+            method(*args)  # type: ignore[arg-type]
+        except AsimovError as error:
+            self.report_fault(error)
+
+    def report_fault(self, error: AsimovError) -> None:
+        """A tap gave up: end every stream with its error and raise the motion alarm.
+
+        Unlike a lost link, commands still go out, so a motion's final zero
+        velocity does; the taps are not called again.
+        """
+        if self.fault is not None:
+            return
+        self.fault = error
+        self._telemetry.publish(error)
+        self._events.publish(error)
+        self._wake()
+        self._raise_alarm()
 
     def _wake(self) -> None:
         self._state_changed.set()
@@ -191,13 +247,18 @@ class RobotSession:
         target outside a known joint limit (the session's `joint_limits`).
         """
         self._raise_if_lost()
+        if self.transport.is_recording:
+            raise ReadOnlySource(f"{self.transport.description} cannot take commands")
         codec.check_command(body)
         if isinstance(body, pb.TrajectoryRequest) and body.HasField("full"):
             for segment in body.full.segments:
                 check_positions(segment.positions, self.joint_limits)
         command = self._encoder.envelope(body)
-        await self.transport.send_command(command.SerializeToString())
+        payload = command.SerializeToString()
+        await self.transport.send_command(payload)
         self.sent.append(command)
+        for tap in self._working_taps():
+            self._call_tap(tap.on_command, payload, self._clock_us(), command)
         return command
 
     async def stop(self) -> pb.CloudCommand:
@@ -216,6 +277,10 @@ class RobotSession:
     # -------------------------------------------------------------- streams
     async def _stream(self, fanout: _Fanout[T]) -> AsyncIterator[T]:
         self._raise_if_lost()
+        if self.fault is not None:
+            raise self.fault
+        if self.source_ended:
+            return
         queue = fanout.subscribe()
         try:
             while True:
@@ -229,11 +294,11 @@ class RobotSession:
             fanout.unsubscribe(queue)
 
     def telemetry(self) -> AsyncIterator[TelemetryFrame]:
-        """Telemetry frames from now on; ends when the session closes."""
+        """Telemetry frames from now on; ends when the session closes or the recording ends."""
         return self._stream(self._telemetry)
 
     def events(self) -> AsyncIterator[EventFrame]:
-        """System events from now on; ends when the session closes."""
+        """System events from now on; ends when the session closes or the recording ends."""
         return self._stream(self._events)
 
     # ---------------------------------------------------------------- state

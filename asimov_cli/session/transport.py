@@ -31,6 +31,15 @@ class TransportSink(Protocol):
     def on_notice(self, topic: str, payload: bytes, sender: str) -> None:
         """A room-wide notice from another client (not the robot), e.g. a stop request."""
 
+    def on_source_ended(self) -> None:
+        """A finite source (a recording) has delivered everything: the streams end cleanly."""
+
+    def backlog(self) -> int:
+        """Items delivered that the slowest reader has not taken yet (a fast replay waits)."""
+
+    def readers(self) -> int:
+        """How many telemetry and event streams are open (a replay waits for its first)."""
+
 
 class Transport(abc.ABC):
     """The client side of a link to one robot."""
@@ -60,6 +69,15 @@ class Transport(abc.ABC):
     @abc.abstractmethod
     def description(self) -> str:
         """Where this transport goes, for messages (e.g. "sim", "room robot-1 at ws://…")."""
+
+    @property
+    def is_recording(self) -> bool:
+        """True for a recording (--replay): it takes no commands; its times are as recorded."""
+        return False
+
+    def metadata(self) -> dict[str, str]:
+        """Who is on the other end, as text (robot identity, room...): kept in recordings."""
+        return {"source": self.description}
 
 
 CommandHandler = Callable[[bytes, int], None]

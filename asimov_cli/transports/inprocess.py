@@ -49,6 +49,9 @@ class _ClientEnd(Transport):
     def description(self) -> str:
         return "the built-in simulated robot"
 
+    def metadata(self) -> dict[str, str]:
+        return {"source": "sim", "robot_identity": "sim"}
+
 
 class _RobotEnd(RobotEndpoint):
     def __init__(self, link: InProcessLink) -> None:

@@ -81,6 +81,15 @@ class LiveKitTransport(Transport):
         robot = f", robot {self._robot}" if self._robot else ""
         return f"room {self.room_name} at {self.url}{robot}"
 
+    def metadata(self) -> dict[str, str]:
+        """The server, room, robot and this client's identity (never the token)."""
+        about = {"source": "livekit", "url": self.url, "room": self.room_name or ""}
+        if self._robot:
+            about["robot_identity"] = self._robot
+        if self._room is not None:
+            about["client_identity"] = self._room.local_participant.identity
+        return about
+
     @property
     def robot(self) -> str | None:
         """The robot's identity once it is known."""
