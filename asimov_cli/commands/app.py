@@ -26,6 +26,7 @@ from asimov_cli.commands import (
     play_trajectory,
     sim,
     stand,
+    stats,
     stop,
     tail,
     walk,
@@ -82,7 +83,7 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-for verb in (tail, alerts, diag, dashboard, stand, walk, stop, damp, play_trajectory, sim):
+for verb in (tail, alerts, diag, stats, dashboard, stand, walk, stop, damp, play_trajectory, sim):
     verb.register(app)
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 from collections.abc import AsyncGenerator, AsyncIterator, Callable
-from typing import TypeVar, cast
+from typing import Generic, TypeVar, cast
 
 from asimov_cli.commands.output import warn
 from asimov_cli.session.errors import LinkError, NotReached
@@ -29,9 +29,12 @@ async def follow(
     what: str,
     notice: Undecodable,
     keep: Callable[[T], bool] = lambda item: True,
+    ended: Callable[[], bool] = lambda: False,
 ) -> None:
     """Emit kept items until `limit`; NotReached if none arrives in time, LinkError on a gap.
 
+    A stream that stops because its source `ended()` (a replayed recording is
+    over) ends the command normally, or with NotReached if it held nothing.
     Payloads the session could not decode are counted there and reported here, on stderr.
     """
     async with notice.watching():
@@ -51,7 +54,11 @@ async def follow(
                         ) from None
                     raise
                 except StopAsyncIteration:
-                    raise LinkError(f"the link closed while following {what}") from None
+                    if not ended():
+                        raise LinkError(f"the link closed while following {what}") from None
+                    if received == 0:
+                        raise NotReached(f"the recording holds no {what}") from None
+                    return
                 received += 1
                 if keep(item):
                     emit(item)
@@ -130,3 +137,43 @@ class Gaps:
                 # The generator must be idle before anyone closes it.
                 pending.cancel()
                 await asyncio.wait({pending})
+
+
+class TimedReads(Generic[T]):
+    """A stream read with timeouts that do not end it (`diag`, `stats`).
+
+    A timeout leaves the read pending (cancelling an async generator's await
+    would finish it for good); the next call goes on waiting for it. Leaving
+    the block closes the stream.
+    """
+
+    def __init__(self, stream: AsyncIterator[T]) -> None:
+        self._stream = cast(AsyncGenerator[T, None], stream)
+        self._pending: asyncio.Future[T] | None = None
+        self.ended = False
+
+    async def __aenter__(self) -> TimedReads[T]:
+        return self
+
+    async def __aexit__(self, *exc_info: object) -> None:
+        if self._pending is not None and not self._pending.done():
+            self._pending.cancel()  # the generator must be idle before it is closed
+            await asyncio.wait({self._pending})
+        await self._stream.aclose()
+
+    async def within(self, timeout: float) -> T | None:
+        """The next item, or None when none came within `timeout` s or the stream `ended`.
+
+        The stream's own errors (a lost link) are raised.
+        """
+        if self._pending is None:
+            self._pending = asyncio.ensure_future(anext(self._stream))
+        done, _ = await asyncio.wait({self._pending}, timeout=max(0.0, timeout))
+        if not done:
+            return None
+        finished, self._pending = self._pending, None
+        try:
+            return finished.result()
+        except StopAsyncIteration:
+            self.ended = True
+            return None

@@ -114,7 +114,7 @@ def test_link_table_with_nothing_measured_and_with_an_applied_command() -> None:
     applied = pb.AppliedCommandTiming(seq=41, recv_us=5, proc_us=180, age_us=2500)
     for i in range(4):
         message = pb.EdgeTelemetry(sequence=1 + 2 * i, fw_age_ms=3, applied_cmd=applied)
-        stats.add(TelemetryFrame(message, 0, i * 0.1))
+        stats.add(TelemetryFrame(message, i * 100_000, i * 0.1))
     text = render(link_table({"measured_s": 0.3, **stats.summary()}))
     assert "telemetry    10.0 frames/s, 4 frames, interval 100.0–100.0 ms (p50 100.0)" in text
     assert "fw_age_ms    p50 3, p95 3, max 3" in text

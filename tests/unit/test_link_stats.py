@@ -140,3 +140,14 @@ def test_lost_plus_received_covers_the_sequence_range(steps: list[int]) -> None:
         sequences.append(sequences[-1] + step)
     stats = stats_of(*(frame(s, i * 0.1) for i, s in enumerate(sequences)))
     assert stats.frames + stats.lost == sequences[-1] - sequences[0] + 1
+
+
+def test_the_rate_is_read_from_receive_times_so_a_replay_measures_the_recorded_link() -> None:
+    # A replay as fast as possible: delivered in the same instant, received 100 ms apart.
+    frames = [
+        TelemetryFrame(pb.EdgeTelemetry(sequence=i), 1_700_000_000_000_000 + i * 100_000, 5.0)
+        for i in range(11)
+    ]
+    summary = stats_of(*frames).summary()
+    assert summary["rate_hz"] == 10.0
+    assert summary["interval_ms"] == {"min": 100.0, "p50": 100.0, "max": 100.0}
