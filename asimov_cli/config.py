@@ -19,6 +19,8 @@ read the environment's config directory and the disk.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import os
 import stat
 import urllib.parse
@@ -33,6 +35,8 @@ DEFAULT_CONNECT_TIMEOUT_S = 10.0
 DEFAULT_DISCOVERY_TIMEOUT_S = 10.0
 DEFAULT_REJOIN_TIMEOUT_S = 10.0
 MIN_TIMEOUT_S = 0.1
+MIN_REPLAY_SPEED = 0.01
+MAX_REPLAY_SPEED = 1000.0
 MAX_TIMEOUT_S = 86_400.0
 PROFILE_FILE_NAME = "profiles.toml"
 
@@ -78,6 +82,10 @@ class ConnectionFlags:
     discovery_timeout: float | None = None
     rejoin_timeout: float | None = None
     sim_settings: tuple[str, ...] = ()
+    replay: str | None = None
+    replay_speed: str | None = None
+    replay_loop: bool = False
+    record: str | None = None
 
 
 @dataclass(frozen=True)
@@ -86,6 +94,9 @@ class ConnectionOptions:
 
     `warnings` are notes for stderr (e.g. a world-readable profile file).
     `sim_settings` are raw `KEY=VALUE` overrides of the simulator's SimConfig.
+    `replay` is a recording to play as the robot (`replay_speed`: its pace, `math.inf`
+    as fast as possible; `replay_loop`: start over at its end); `record` is an MCAP
+    file to record this session to.
     """
 
     sim: bool = False
@@ -100,6 +111,10 @@ class ConnectionOptions:
     discovery_timeout: float = DEFAULT_DISCOVERY_TIMEOUT_S
     rejoin_timeout: float = DEFAULT_REJOIN_TIMEOUT_S
     sim_settings: tuple[str, ...] = ()
+    replay: str | None = None
+    replay_speed: float = 1.0
+    replay_loop: bool = False
+    record: str | None = None
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     @property
@@ -107,6 +122,8 @@ class ConnectionOptions:
         """Where these options lead, for messages."""
         if self.sim:
             return "the built-in simulated robot"
+        if self.replay:
+            return f"the recording {self.replay}"
         room = f"room {self.room} at " if self.room else ""
         return f"{room}{self.url}"
 
@@ -214,15 +231,68 @@ def resolve_connection(
     both of them (say a profile's token under LIVEKIT_API_KEY/SECRET) is dropped.
     With `validate`, a UsageError says what is missing (see `validate_connection`).
     """
-    if flags.sim:
+    _check_recording_flags(flags)
+    if flags.replay is not None:
+        options = _resolve_replay(flags)
+    elif flags.sim:
         options = _resolve_sim(flags)
     else:
         if flags.sim_settings:
             raise UsageError("--sim-set only applies with --sim")
         options = _resolve_livekit(flags, env, profile_file)
+    if flags.record is not None:
+        options = dataclasses.replace(options, record=flags.record)
     if validate:
         validate_connection(options)
     return options
+
+
+def _check_recording_flags(flags: ConnectionFlags) -> None:
+    if flags.replay is None:
+        if flags.replay_speed is not None:
+            raise UsageError("--replay-speed only applies with --replay")
+        if flags.replay_loop:
+            raise UsageError("--loop only applies with --replay")
+        return
+    if not flags.replay:
+        raise UsageError("--replay needs the path of an MCAP recording")
+    if flags.record is not None:
+        raise UsageError("--record cannot be used with --replay: the recording is already one")
+    if flags.sim:
+        raise UsageError("--replay plays a recording; it cannot be used with --sim")
+    if flags.sim_settings:
+        raise UsageError("--sim-set only applies with --sim")
+
+
+def parse_replay_speed(text: str | None) -> float:
+    """`--replay-speed`: a positive factor of the recorded pace, or `max` (math.inf)."""
+    if text is None:
+        return 1.0
+    if text.strip().lower() == "max":
+        return math.inf
+    try:
+        speed = float(text)
+    except ValueError:
+        speed = math.nan
+    if not MIN_REPLAY_SPEED <= speed <= MAX_REPLAY_SPEED:
+        raise UsageError(
+            f"--replay-speed must be a number from {MIN_REPLAY_SPEED:g} to "
+            f"{MAX_REPLAY_SPEED:g}, or max; got {text!r}"
+        )
+    return speed
+
+
+def _resolve_replay(flags: ConnectionFlags) -> ConnectionOptions:
+    given = [_FLAG_BY_KEY[key] for key in _TEXT_KEYS if getattr(flags, key) is not None]
+    if flags.profile is not None:
+        given.append("--profile")
+    if given:
+        raise UsageError(f"--replay plays a recording; it cannot be used with {given[0]}")
+    return ConnectionOptions(
+        replay=flags.replay,
+        replay_speed=parse_replay_speed(flags.replay_speed),
+        replay_loop=flags.replay_loop,
+    )
 
 
 def _resolve_sim(flags: ConnectionFlags) -> ConnectionOptions:
@@ -320,7 +390,7 @@ def validate_connection(options: ConnectionOptions) -> None:
                 f"{name} must be a positive number of seconds "
                 f"({MIN_TIMEOUT_S:g} to {MAX_TIMEOUT_S:g}), got {value:g}"
             )
-    if options.sim:
+    if options.sim or options.replay:
         return
     if not options.url:
         raise UsageError("no robot to talk to: pass --sim, or --url/LIVEKIT_URL (or a --profile)")

@@ -19,7 +19,8 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, stdout_console, user_errors, write_line
+from asimov_cli.commands.output import stdout_console, user_errors, write_line
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
@@ -105,9 +106,9 @@ def alerts(
         return
     options = connection_options(ctx)
     if watch:
-        critical = run_async(_watch(options, as_json, count, timeout, gap_timeout))
+        critical = run_motion(_watch(options, as_json, count, timeout, gap_timeout))
     else:
-        critical = _print_snapshot(run_async(_next_frame(options, timeout)), as_json)
+        critical = _print_snapshot(run_motion(_next_frame(options, timeout)), as_json)
     if critical:
         raise typer.Exit(EXIT_CRITICAL)
 
@@ -152,7 +153,10 @@ async def _next_frame(options: ConnectionOptions, timeout: float) -> TelemetryFr
     frames: list[TelemetryFrame] = []
     async with open_session(options) as session:
         notice = Undecodable(session.telemetry_stats, "telemetry")
-        await follow(session.telemetry(), frames.append, 1, timeout, None, "telemetry", notice)
+        ended = lambda: session.source_ended  # noqa: E731
+        await follow(
+            session.telemetry(), frames.append, 1, timeout, None, "telemetry", notice, ended=ended
+        )
     return frames[0]
 
 
@@ -242,8 +246,10 @@ async def _watch(
     async with open_session(options) as session:
         gaps = Gaps(session.lost_after, gap_timeout)
         notice = Undecodable(session.telemetry_stats, "telemetry")
+        ended = lambda: session.source_ended  # noqa: E731
         with contextlib.suppress(_Enough):
-            await follow(session.telemetry(), on_frame, None, timeout, gaps, "telemetry", notice)
+            stream = session.telemetry()
+            await follow(stream, on_frame, None, timeout, gaps, "telemetry", notice, ended=ended)
     return tracker.critical
 
 

@@ -24,6 +24,7 @@ from asimov_cli.commands import (
     options,
     output,
     play_trajectory,
+    record,
     sim,
     stand,
     stats,
@@ -83,7 +84,20 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-for verb in (tail, alerts, diag, stats, dashboard, stand, walk, stop, damp, play_trajectory, sim):
+for verb in (
+    tail,
+    alerts,
+    diag,
+    stats,
+    dashboard,
+    stand,
+    walk,
+    stop,
+    damp,
+    play_trajectory,
+    record,
+    sim,
+):
     verb.register(app)
 
 
@@ -108,6 +122,10 @@ def root(
     discovery_timeout: options.DiscoveryTimeout = None,
     rejoin_timeout: options.RejoinTimeout = None,
     sim_set: options.SimSet = None,
+    record: options.Record = None,
+    replay: options.Replay = None,
+    replay_speed: options.ReplaySpeed = None,
+    loop: options.Loop = False,
     verbose: Annotated[
         int,
         typer.Option(
@@ -145,6 +163,10 @@ def root(
         discovery_timeout=discovery_timeout,
         rejoin_timeout=rejoin_timeout,
         sim_settings=tuple(sim_set or ()),
+        replay=replay,
+        replay_speed=replay_speed,
+        replay_loop=loop,
+        record=record,
     )
     try:
         resolved = options.build_connection_options(flags)

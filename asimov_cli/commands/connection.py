@@ -1,8 +1,10 @@
 """Opening the one robot session every command uses, from resolved ConnectionOptions.
 
 `--sim` runs the simulated robot in this process, joined to the session by an
-in-process link; anything else is a LiveKit room. The simulator and LiveKit are
-imported only here, inside `open_session`, so `asimov --help` loads neither.
+in-process link; `--replay` plays a recording; anything else is a LiveKit room.
+`--record` adds a recorder to any of them. The simulator, the recorder and
+LiveKit are imported only here, inside `open_session`, so `asimov --help`
+loads none of them.
 """
 
 from __future__ import annotations
@@ -13,13 +15,16 @@ import enum
 import types
 import typing
 from collections.abc import AsyncIterator, Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from asimov_cli.config import ConnectionOptions, validate_connection
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
+    from asimov_cli.recording.writer import Recorder
     from asimov_cli.session.session import RobotSession
+    from asimov_cli.session.transport import Transport
     from asimov_cli.sim import SimConfig, SimRobot
 
 SIM_OBSERVERS: list[Callable[[SimRobot], None]] = []
@@ -30,12 +35,37 @@ SIM_OBSERVERS: list[Callable[[SimRobot], None]] = []
 async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession]:
     """An open RobotSession to the robot `options` name; closed (and the sim stopped) on exit.
 
-    Raises UsageError for options that cannot reach a robot, before connecting.
+    Raises UsageError for options that cannot reach a robot, before connecting,
+    and RecordingFailed when `--record`'s file cannot be created. With a
+    recording the session's taps write to it; it is finished (its summary
+    written) after the session closed, so the last command sent is in it.
     Waiting for the first telemetry is the caller's job.
     """
     from asimov_cli.session.session import RobotSession  # asyncio and protobuf: not for --help
 
     validate_connection(options)
+    recorder = _recorder(options.record) if options.record else None
+    async with contextlib.AsyncExitStack() as stack:
+        if recorder is not None:
+            await stack.enter_async_context(recorder)
+        transport, sim_settings = await _transport(options, stack)
+        session = RobotSession(transport, taps=[recorder] if recorder is not None else [])
+        await stack.enter_async_context(session)
+        if recorder is not None:
+            recorder.on_failure = session.report_fault
+            _describe_recording(recorder, transport, sim_settings)
+        yield session
+
+
+async def _transport(
+    options: ConnectionOptions, stack: contextlib.AsyncExitStack
+) -> tuple[Transport, dict[str, str] | None]:
+    """The transport `options` name (a running simulator joins `stack`), and the sim settings."""
+    if options.replay:
+        from asimov_cli.transports.replay import ReplayTransport
+
+        speed, loop = options.replay_speed, options.replay_loop
+        return ReplayTransport(Path(options.replay), speed=speed, loop=loop), None
     if options.sim:
         from asimov_cli.sim import SimRobot, SimRunner
         from asimov_cli.transports.inprocess import InProcessLink
@@ -45,9 +75,9 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
         robot = SimRobot(config)
         for observe in SIM_OBSERVERS:
             observe(robot)
-        async with SimRunner(robot, link.robot), RobotSession(link.client) as session:
-            yield session
-        return
+        await stack.enter_async_context(SimRunner(robot, link.robot))
+        settings = {f.name: str(getattr(config, f.name)) for f in dataclasses.fields(config)}
+        return link.client, settings
 
     from asimov_cli.transports.livekit import LiveKitTransport, default_identity, mint_token
 
@@ -64,8 +94,29 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
         discovery_timeout=options.discovery_timeout,
         rejoin_timeout=options.rejoin_timeout,
     )
-    async with RobotSession(transport) as session:
-        yield session
+    return transport, None
+
+
+def _recorder(path: str) -> Recorder:
+    from asimov_cli.recording.writer import Recorder
+
+    return Recorder.create(Path(path))
+
+
+def _describe_recording(
+    recorder: Recorder, transport: Transport, sim_settings: dict[str, str] | None
+) -> None:
+    """Who was recorded, as the recording's metadata (never a token or a secret)."""
+    import datetime
+
+    from asimov_cli import __version__
+    from asimov_cli.recording.format import ASIMOV_METADATA, SIM_METADATA
+
+    started = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    about = {**transport.metadata(), "asimov_version": __version__, "started_utc": started}
+    recorder.add_metadata(ASIMOV_METADATA, about)
+    if sim_settings is not None:
+        recorder.add_metadata(SIM_METADATA, sim_settings)
 
 
 def sim_config(settings: tuple[str, ...]) -> SimConfig:

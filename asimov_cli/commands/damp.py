@@ -17,7 +17,8 @@ import typer
 
 from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, write_line
+from asimov_cli.commands.output import write_line
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.config import ConnectionOptions
 
 
@@ -51,8 +52,8 @@ def damp(
     first (--yes skips it; with no terminal to ask on, --yes is required).
     Exit 0 when DAMP is reported, 3 when not within --timeout, 4 when declined.
     """
-    conn = connection_options(ctx)
-    run_async(_damp(conn, yes, timeout, no_wait, as_json, sys.stdin.isatty()))
+    conn = connection_options(ctx, sends_commands=True)
+    run_motion(_damp(conn, yes, timeout, no_wait, as_json, sys.stdin.isatty()))
 
 
 async def _damp(

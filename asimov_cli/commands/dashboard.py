@@ -52,8 +52,9 @@ def dashboard(
     space STOP, t STAND, x DAMP (asks first), ? help, ctrl+c quit. A held key
     re-sends its velocity at 10 Hz and stops within 0.3 s of its last repeat;
     nothing moves while telemetry is stale. Temperature thresholds come from
-    dashboard.toml in the config directory. Exit 0 on quit, 1 when the link is
-    lost for good, 129/130/143 on a signal.
+    dashboard.toml in the config directory. On --replay it is view-only and
+    keeps the last state on screen when the recording ends. Exit 0 on quit, 1
+    when the link is lost for good, 129/130/143 on a signal.
     """
     from asimov_cli.motion.walk import SoftLimits
 
@@ -63,7 +64,8 @@ def dashboard(
         if not (sys.stdin.isatty() and sys.stdout.isatty()):
             raise UsageError("the dashboard needs a terminal (stdin and stdout)")
     conn = connection_options(ctx)
-    code = run_async(_dashboard(conn, soft, thresholds, view_only))
+    # A recording takes no commands: its dashboard is a view.
+    code = run_async(_dashboard(conn, soft, thresholds, view_only or bool(conn.replay)))
     if code:
         raise typer.Exit(code)
 

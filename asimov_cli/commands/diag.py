@@ -20,12 +20,12 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, stdout_console, user_errors, write_line
+from asimov_cli.commands.output import stdout_console, user_errors, write_line
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
-    import asyncio
-    from collections.abc import Callable
+    from collections.abc import AsyncIterator, Callable
 
     from asimov_cli.config import ConnectionOptions
     from asimov_cli.model.link_stats import LinkStats
@@ -93,7 +93,7 @@ def diag(
             raise UsageError("--count needs --watch")
     options = connection_options(ctx)
     reports = count if watch else 1
-    run_async(_diag(options, window, timeout, reports, _reporter(as_json)))
+    run_motion(_diag(options, window, timeout, reports, _reporter(as_json)))
 
 
 async def _diag(
@@ -120,22 +120,33 @@ async def _diag(
                 event_notice.watching(),
                 _Diagnostics(session) as events,
             ):
-                started = loop.time()
-                event = await events.within(timeout)
-                if event is None:
-                    raise NotReached(f"no diagnostics within {timeout:g} s{event_notice.detail()}")
-                # Until the window is over, a newer snapshot replaces the first.
-                while (left := started + window - loop.time()) > 0:
-                    event = await events.within(left) or event
-                report(event, _link(holder, loop.time() - started))
-                shown = 1
-                while reports is None or shown < reports:
-                    since = loop.time()
+                started = since = loop.time()
+                event: EventFrame | None = None
+                shown = 0
+                try:
                     event = await events.within(timeout)
                     if event is None:
-                        raise LinkError(f"diagnostics stopped: nothing for {timeout:g} s")
-                    report(event, _link(holder, loop.time() - since))
-                    shown += 1
+                        raise NotReached(
+                            f"no diagnostics within {timeout:g} s{event_notice.detail()}"
+                        )
+                    # Until the window is over, a newer snapshot replaces the first.
+                    while (left := started + window - loop.time()) > 0:
+                        event = await events.within(left) or event
+                    report(event, _link(holder, loop.time() - started))
+                    shown = 1
+                    while reports is None or shown < reports:
+                        since = loop.time()
+                        event = await events.within(timeout)
+                        if event is None:
+                            raise LinkError(f"diagnostics stopped: nothing for {timeout:g} s")
+                        report(event, _link(holder, loop.time() - since))
+                        shown += 1
+                except RecordingOver:
+                    # A replay ended: report a window it cut short, if it held anything.
+                    if event is None:
+                        raise NotReached("the recording holds no diagnostics") from None
+                    if shown == 0:
+                        report(event, _link(holder, loop.time() - since))
         finally:
             measuring.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -162,50 +173,46 @@ def _link(holder: list[LinkStats], measured_s: float) -> dict[str, object]:
 
 
 class _Diagnostics:
-    """The session's diagnostics events, read with timeouts that do not end the stream.
-
-    A timeout leaves the read pending (cancelling an async generator's await
-    would finish it for good); the next call goes on waiting for it.
-    """
+    """The session's diagnostics events, read with timeouts that do not end the stream."""
 
     def __init__(self, session: RobotSession) -> None:
-        self._events = session.events()
-        self._pending: asyncio.Future[EventFrame | None] | None = None
+        from asimov_cli.commands.follow import TimedReads
+
+        self._session = session
+        self._reads = TimedReads(_only_diagnostics(session.events()))
 
     async def __aenter__(self) -> _Diagnostics:
         return self
 
     async def __aexit__(self, *exc_info: object) -> None:
-        import asyncio
-
-        if self._pending is not None and not self._pending.done():
-            self._pending.cancel()
-            await asyncio.wait({self._pending})
-        await self._events.aclose()  # type: ignore[attr-defined]
-
-    async def _next(self) -> EventFrame | None:
-        """The next diagnostics event; None when the stream ended."""
-        async for event in self._events:  # leaving the loop does not close the stream
-            if event.kind == "diagnostics":
-                return event
-        return None
+        await self._reads.__aexit__(*exc_info)
 
     async def within(self, timeout: float) -> EventFrame | None:
-        """The next diagnostics event, or None when none comes within `timeout` seconds."""
-        import asyncio
+        """The next diagnostics event, or None when none comes within `timeout` seconds.
 
+        RecordingOver when a replayed recording ended, LinkError when the link closed.
+        """
         from asimov_cli.session.errors import LinkError
 
-        if self._pending is None:
-            self._pending = asyncio.ensure_future(self._next())
-        done, _ = await asyncio.wait({self._pending}, timeout=timeout)
-        if not done:
-            return None
-        finished, self._pending = self._pending, None
-        event = finished.result()
-        if event is None:
+        event = await self._reads.within(timeout)
+        if event is None and self._reads.ended:
+            if self._session.source_ended:
+                raise RecordingOver
             raise LinkError("the link closed while waiting for diagnostics")
         return event
+
+
+async def _only_diagnostics(events: AsyncIterator[EventFrame]) -> AsyncIterator[EventFrame]:
+    import contextlib
+
+    async with contextlib.aclosing(events) as items:  # type: ignore[type-var]
+        async for event in items:
+            if event.kind == "diagnostics":
+                yield event
+
+
+class RecordingOver(Exception):
+    """The replayed recording ended: there are no more diagnostics to wait for."""
 
 
 def _reporter(as_json: bool) -> Report:

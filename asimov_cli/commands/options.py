@@ -22,11 +22,12 @@ from asimov_cli.config import (
     profile_path,
     resolve_connection,
 )
-from asimov_cli.session.errors import AsimovError
+from asimov_cli.session.errors import AsimovError, ReadOnlySource
 
 _DEFERRED_ERROR = "asimov.connection_error"
 CONNECTION = "Connection"
 SIMULATOR = "Simulator"
+RECORDING = "Recording and replay"
 
 Sim = Annotated[
     bool,
@@ -45,6 +46,43 @@ SimSet = Annotated[
         help="Override one simulator setting, e.g. time_scale=20, error_every_s=2, "
         "stop_telemetry_after_s=3 (repeatable; for demos and tests).",
         rich_help_panel=SIMULATOR,
+    ),
+]
+Record = Annotated[
+    str | None,
+    typer.Option(
+        "--record",
+        metavar="FILE.mcap",
+        help="Also record this command's session (telemetry, events and the commands it "
+        "sends) to a new MCAP file; it opens in Foxglove.",
+        rich_help_panel=RECORDING,
+    ),
+]
+Replay = Annotated[
+    str | None,
+    typer.Option(
+        "--replay",
+        metavar="FILE.mcap",
+        help="Play a recording as the robot, instead of --sim or a room: for tail, alerts, "
+        "diag, stats and the dashboard. Commands are refused.",
+        rich_help_panel=RECORDING,
+    ),
+]
+ReplaySpeed = Annotated[
+    str | None,
+    typer.Option(
+        "--replay-speed",
+        metavar="X|max",
+        help="Replay at X times the recorded pace, or max: as fast as possible. Default: 1.",
+        rich_help_panel=RECORDING,
+    ),
+]
+Loop = Annotated[
+    bool,
+    typer.Option(
+        "--loop",
+        help="Start the replay over when the recording ends (default: the streams end).",
+        rich_help_panel=RECORDING,
     ),
 ]
 Url = Annotated[
@@ -149,7 +187,8 @@ RejoinTimeout = Annotated[
 def build_connection_options(flags: ConnectionFlags) -> ConnectionOptions:
     """Resolve `flags` against the environment and the profile file (unvalidated)."""
     env = dict(os.environ)
-    profile_file = None if flags.sim else load_profile_file(profile_path(env))
+    uses_profiles = not flags.sim and flags.replay is None
+    profile_file = load_profile_file(profile_path(env)) if uses_profiles else None
     return resolve_connection(flags, env, profile_file, validate=False)
 
 
@@ -158,11 +197,12 @@ def defer_error(ctx: typer.Context, error: AsimovError) -> None:
     ctx.meta[_DEFERRED_ERROR] = error
 
 
-def connection_options(ctx: typer.Context) -> ConnectionOptions:
+def connection_options(ctx: typer.Context, *, sends_commands: bool = False) -> ConnectionOptions:
     """The ConnectionOptions the root callback stored for this invocation.
 
     A bad option (an unknown profile, `--sim` with `--url`, ...) ends the command
-    here with its one-line error and exit code 2.
+    here with its one-line error and exit code 2, as does a command that
+    `sends_commands` given a recording (`--replay`) as its robot.
     """
     error = ctx.meta.get(_DEFERRED_ERROR)
     if isinstance(error, AsimovError):
@@ -171,4 +211,10 @@ def connection_options(ctx: typer.Context) -> ConnectionOptions:
     options = ctx.find_root().obj
     if not isinstance(options, ConnectionOptions):
         raise RuntimeError("the root callback did not run")  # a wiring bug, not user input
+    if sends_commands and options.replay:
+        with user_errors():
+            raise ReadOnlySource(
+                f"`asimov {ctx.info_name}` sends commands and {options.target} "
+                "cannot take any; nothing was sent"
+            )
     return options

@@ -17,7 +17,7 @@ import typer
 
 from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, user_errors, write_line
+from asimov_cli.commands.output import user_errors, write_line
 from asimov_cli.commands.signals import run_motion
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.motion import limits
@@ -133,8 +133,8 @@ def play_trajectory(
                     "--id plays a stored trajectory: give no FILE, --dry-run, "
                     "--hold or --from-damp with it"
                 )
-            conn = connection_options(ctx)
-            run_async(_play_stored(conn, stored_id, upper_only, as_json))
+            conn = connection_options(ctx, sends_commands=True)
+            run_motion(_play_stored(conn, stored_id, upper_only, as_json))
             return
         if file is None:
             raise UsageError("play-trajectory needs a FILE (or --id for a stored trajectory)")
@@ -142,7 +142,7 @@ def play_trajectory(
         keyframes = _load(file, upper_only, options, dry_run, as_json)
     if keyframes is None:
         return
-    conn = connection_options(ctx)
+    conn = connection_options(ctx, sends_commands=True)
     run_motion(_play(conn, keyframes, options, as_json))
 
 

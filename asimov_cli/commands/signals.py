@@ -6,6 +6,9 @@ the coroutine, whose cleanup (a zero velocity, or STAND after a trajectory)
 then runs to the end; further signals are ignored while it does, so an
 impatient second Ctrl-C cannot cut the final zero short (it is bounded by its
 own deadline). The exit code is 128 + the signal: 130, 143 and 129.
+
+The reading verbs (tail, record, stats) run this way too: their cleanup
+finishes a `--record` file, which a default SIGTERM would cut short.
 """
 
 from __future__ import annotations

@@ -112,6 +112,13 @@ def sim(
             raise UsageError("--sim-set is for --sim; give `asimov sim` its settings with --set")
         if parent.get("robot"):
             raise UsageError("--robot names the robot to talk to; `asimov sim` takes --identity")
+        if parent.get("replay"):
+            raise UsageError("`asimov sim` is a robot; --replay plays a recording instead of one")
+        if parent.get("record"):
+            raise UsageError(
+                "--record records a client's session; `asimov sim --record FILE` logs the "
+                "commands the simulated robot receives"
+            )
         flags = ConnectionFlags(
             url=url or parent.get("url"),
             room=room or parent.get("room"),

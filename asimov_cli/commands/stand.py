@@ -17,7 +17,8 @@ import typer
 
 from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, write_line
+from asimov_cli.commands.output import write_line
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.config import ConnectionOptions
 
 
@@ -43,8 +44,8 @@ def stand(
     ] = False,
 ) -> None:
     """Send STAND once; wait until the robot reports STAND and its ~2 s stand ramp is over."""
-    conn = connection_options(ctx)
-    run_async(_stand(conn, timeout, no_wait, as_json))
+    conn = connection_options(ctx, sends_commands=True)
+    run_motion(_stand(conn, timeout, no_wait, as_json))
 
 
 async def _stand(conn: ConnectionOptions, timeout: float, no_wait: bool, as_json: bool) -> None:

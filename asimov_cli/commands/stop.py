@@ -18,7 +18,8 @@ import typer
 
 from asimov_cli.commands.connection import open_session
 from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, write_line
+from asimov_cli.commands.output import write_line
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.config import ConnectionOptions
 
 SECOND_ZERO_AFTER_S = 0.3
@@ -41,8 +42,8 @@ def stop(
     trajectory in the room stops at once and exits 4 ("stopped by <you>").
     It does not change the mode: use `asimov damp` to go limp.
     """
-    conn = connection_options(ctx)
-    run_async(_stop(conn, as_json))
+    conn = connection_options(ctx, sends_commands=True)
+    run_motion(_stop(conn, as_json))
 
 
 async def _stop(conn: ConnectionOptions, as_json: bool) -> None:

@@ -18,11 +18,11 @@ from rich.text import Text
 
 from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import (
-    run_async,
     stdout_console,
     user_errors,
     write_line,
 )
+from asimov_cli.commands.signals import run_motion  # SIGTERM too finishes a --record file
 from asimov_cli.completion.values import StaticValues
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.session.errors import UsageError
@@ -132,7 +132,7 @@ def telemetry(
 
     options = connection_options(ctx)
     emit = _emitter(lambda: _telemetry_dict(fields), TelemetryView().line, as_json, bool(fields))
-    run_async(_follow_telemetry(options, emit, limit, timeout, gap_timeout))
+    run_motion(_follow_telemetry(options, emit, limit, timeout, gap_timeout))
 
 
 def events(
@@ -160,7 +160,7 @@ def events(
 
     options = connection_options(ctx)
     emit = _emitter(lambda: _event_dict(fields), event_line, as_json, bool(fields))
-    run_async(_follow_events(options, emit, limit, timeout, kinds))
+    run_motion(_follow_events(options, emit, limit, timeout, kinds))
 
 
 # ------------------------------------------------------------------ input
@@ -199,7 +199,8 @@ async def _follow_telemetry(
         stream = session.telemetry()
         gaps = Gaps(session.lost_after, gap_timeout)
         notice = Undecodable(session.telemetry_stats, "telemetry")
-        await follow(stream, emit, limit, timeout, gaps, "telemetry", notice)
+        ended = lambda: session.source_ended  # noqa: E731
+        await follow(stream, emit, limit, timeout, gaps, "telemetry", notice, ended=ended)
 
 
 async def _follow_events(
@@ -217,7 +218,8 @@ async def _follow_events(
 
     async with open_session(options) as session:
         notice = Undecodable(session.event_stats, "event")
-        await follow(session.events(), emit, limit, timeout, None, "events", notice, keep)
+        ended = lambda: session.source_ended  # noqa: E731
+        await follow(session.events(), emit, limit, timeout, None, "events", notice, keep, ended)
 
 
 # ----------------------------------------------------------------- output

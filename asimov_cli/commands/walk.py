@@ -84,7 +84,7 @@ def walk(
         motion.check_pacing(rate, seconds)
         soft = motion.SoftLimits.from_options(max_vx, max_vy, max_vyaw)
         velocity = soft.check(vx, vy, vyaw)
-    conn = connection_options(ctx)
+    conn = connection_options(ctx, sends_commands=True)
     run_motion(_walk(conn, velocity, rate, seconds, as_json))
 
 

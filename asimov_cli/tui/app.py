@@ -167,6 +167,10 @@ class DashboardApp(App[int]):
         self.board.add_event(message.event)
 
     async def on_link_ended(self, message: LinkEnded) -> None:
+        if message.error is None and self.session is not None and self.session.source_ended:
+            # A replay is over: keep its last state on screen until the user leaves.
+            self.notify("The recording ended. ctrl+c to leave.", timeout=3600)
+            return
         error = message.error or LinkError("the session to the robot closed")
         code = getattr(error, "exit_code", 1)
         await self.leave(code if isinstance(code, int) else 1, error)

@@ -1,0 +1,143 @@
+"""`ReplayTransport`: an MCAP recording as the robot, for `--replay FILE.mcap`.
+
+Once the command opens its first stream, the recording's telemetry and
+events are delivered to the session with the times they were received then,
+at the recorded pace divided by `speed` (`math.inf`: as fast as the readers
+take them, so that `tail --json` converts a file losslessly). The commands it holds are what the
+recording client sent; they are not played. When the file ends the streams
+end (`on_source_ended`), or it starts over with `loop`. A damaged file plays
+up to the damage, then ends the link with BadRecording (exit 2).
+
+A recording takes no commands: `send_command` raises ReadOnlySource.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+import time
+from collections.abc import Awaitable, Callable
+from pathlib import Path
+
+from asimov_cli.recording.format import ASIMOV_METADATA, EVENTS_TOPIC, TELEMETRY_TOPIC
+from asimov_cli.recording.reader import RecordingReader
+from asimov_cli.session.errors import BadRecording, ReadOnlySource
+from asimov_cli.session.transport import Transport, TransportSink
+
+# The replay starts when the command opens its first stream (at most this long after opening),
+READERS_WAIT_S = 10.0
+# and a moment later, for the command's other streams.
+READERS_GRACE_S = 0.05
+# As fast as possible still lets the slowest reader keep up: wait while it is this far behind,
+MAX_BACKLOG = 16
+# but not for a reader that stopped reading altogether.
+MAX_BACKLOG_WAIT_S = 1.0
+
+
+class ReplayTransport(Transport):
+    """Plays the recording at `path` to a session; see the module docstring."""
+
+    def __init__(
+        self,
+        path: Path,
+        *,
+        speed: float = 1.0,
+        loop: bool = False,
+        monotonic: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], Awaitable[None]] = asyncio.sleep,
+    ) -> None:
+        if not speed > 0:
+            raise ValueError(f"speed must be positive, got {speed}")
+        self.path = path
+        self.speed = speed
+        self.loop = loop
+        self.passes = 0  # how many times the recording was played to its end
+        self._monotonic = monotonic
+        self._sleep = sleep
+        self._reader: RecordingReader | None = None
+        self._metadata: dict[str, str] = {}
+        self._player: asyncio.Task[None] | None = None
+
+    @property
+    def description(self) -> str:
+        return f"the recording {self.path}"
+
+    @property
+    def is_recording(self) -> bool:
+        return True
+
+    def metadata(self) -> dict[str, str]:
+        """The recording's own `asimov` metadata, once read, and the file."""
+        return {**self._metadata, "source": "replay", "replay_of": str(self.path)}
+
+    async def open(self, sink: TransportSink) -> None:
+        self._reader = RecordingReader(self.path)  # BadRecording for a missing or non-MCAP file
+        self._player = asyncio.create_task(self._play(sink, self._reader))
+
+    async def send_command(self, payload: bytes) -> None:
+        raise ReadOnlySource(f"{self.description} cannot take commands")
+
+    async def close(self) -> None:
+        if self._player is not None:
+            self._player.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._player
+            self._player = None
+        if self._reader is not None:
+            self._reader.close()
+            self._reader = None
+
+    async def _play(self, sink: TransportSink, reader: RecordingReader) -> None:
+        await self._wait_for_readers(sink)
+        while True:
+            played = await self._play_once(sink, reader)
+            self._metadata = reader.metadata.get(ASIMOV_METADATA, self._metadata)
+            reader.close()
+            if reader.damage is not None:
+                sink.on_link_lost(BadRecording(f"{self.path}: {reader.damage}"))
+                return
+            self.passes += 1
+            if not self.loop or played == 0:
+                sink.on_source_ended()
+                return
+            reader = self._reader = RecordingReader(self.path)
+
+    async def _play_once(self, sink: TransportSink, reader: RecordingReader) -> int:
+        """Deliver one pass over the file; the number of messages delivered."""
+        played = 0
+        start_log_ns = start_mono = 0.0
+        for message in reader.messages():
+            if message.topic not in (TELEMETRY_TOPIC, EVENTS_TOPIC):
+                continue
+            if math.isinf(self.speed):
+                await self._keep_pace_with_readers(sink)
+            elif played == 0:
+                start_log_ns, start_mono = message.log_time_ns, self._monotonic()
+            else:
+                due = start_mono + (message.log_time_ns - start_log_ns) / 1e9 / self.speed
+                delay = due - self._monotonic()
+                if delay > 0:
+                    await self._sleep(delay)
+            received_us = message.log_time_ns // 1000
+            if message.topic == TELEMETRY_TOPIC:
+                sink.on_telemetry(message.data, received_us)
+            else:
+                sink.on_event(message.data, received_us)
+            played += 1
+            self._metadata = reader.metadata.get(ASIMOV_METADATA, self._metadata)
+        return played
+
+    async def _wait_for_readers(self, sink: TransportSink) -> None:
+        """Start once the command reads: a recording's first frames must not go unseen."""
+        give_up = self._monotonic() + READERS_WAIT_S
+        while sink.readers() == 0 and self._monotonic() < give_up:
+            await asyncio.sleep(0.001)
+        # The command's other streams open alongside its first (diag reads both).
+        await asyncio.sleep(READERS_GRACE_S)
+
+    async def _keep_pace_with_readers(self, sink: TransportSink) -> None:
+        await asyncio.sleep(0)  # let every reader run once per message
+        give_up = self._monotonic() + MAX_BACKLOG_WAIT_S
+        while sink.backlog() > MAX_BACKLOG and self._monotonic() < give_up:
+            await asyncio.sleep(0.001)
