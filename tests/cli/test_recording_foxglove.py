@@ -1,0 +1,297 @@
+"""asimov's recordings open with Foxglove's MCAP reader (@mcap/core) and decode with protobufjs.
+
+`tests/foxglove/read_recording.mjs` opens a recording with McapIndexedReader (how
+Foxglove opens a local file: footer, summary and indexes), reads it again with
+McapStreamReader, and decodes every message with protobufjs from the schema's
+FileDescriptorSet. These tests record with the real CLI and hold what Node found
+against the Python `mcap` reader and the maker's own classes
+(`asimov_protocol.v1.edge_cloud_pb2`).
+
+Needs `node` and `npm ci --prefix tests/foxglove` (scripts/test does both). Without
+them the tests skip, except under CI=true, where they fail.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import struct
+import subprocess
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import pytest
+from asimov_protocol.v1 import edge_cloud_pb2 as maker
+from cli_helpers import FAST, Run, spawn
+from google.protobuf.descriptor import FieldDescriptor
+from google.protobuf.message import Message
+from mcap.reader import make_reader
+
+from asimov_cli.recording.format import COMMANDS_TOPIC, EVENTS_TOPIC, SCHEMA_NAMES, TELEMETRY_TOPIC
+from asimov_cli.recording.reader import RecordingReader
+
+FOXGLOVE_DIR = Path(__file__).resolve().parents[1] / "foxglove"
+SCRIPT = FOXGLOVE_DIR / "read_recording.mjs"
+PACKAGES = ("@mcap/core", "@foxglove/wasm-zstd", "protobufjs")
+MAKER_TYPES: dict[str, type[Message]] = {
+    TELEMETRY_TOPIC: maker.EdgeTelemetry,
+    EVENTS_TOPIC: maker.EdgeEvent,
+    COMMANDS_TOPIC: maker.CloudCommand,
+}
+JOINTS = 25
+MAGIC = b"\x89MCAP0\r\n"
+CHUNK_OPCODE = 0x06
+INDEXED_REFUSED = 3  # read_recording.mjs's exit status when McapIndexedReader refuses the file
+
+Found = dict[str, Any]
+
+
+@pytest.fixture
+def node() -> str:
+    """The `node` binary, with the packages installed; skip (fail under CI=true) without them."""
+    path = shutil.which("node")
+    missing = [
+        name
+        for name in PACKAGES
+        if not (FOXGLOVE_DIR / "node_modules" / name / "package.json").exists()
+    ]
+    problem = None
+    if path is None:
+        problem = "`node` is not on PATH"
+    elif missing:
+        problem = f"{', '.join(missing)} missing: run `npm ci --prefix tests/foxglove`"
+    if problem is None:
+        assert path is not None
+        return path
+    if os.environ.get("CI") == "true":
+        pytest.fail(
+            f"the Foxglove reader check must run in CI: {problem} (scripts/test installs it)"
+        )
+    pytest.skip(f"Foxglove reader check: {problem}")
+
+
+def read_with_foxglove(node: str, path: Path) -> tuple[int, Found, str]:
+    """What read_recording.mjs found: exit status, its JSON, its stderr."""
+    done = subprocess.run(
+        [node, str(SCRIPT), str(path)], capture_output=True, text=True, timeout=60, check=False
+    )
+    assert done.stdout, (
+        f"read_recording.mjs printed nothing (exit {done.returncode}): {done.stderr}"
+    )
+    return done.returncode, json.loads(done.stdout), done.stderr
+
+
+def _float32(value: float) -> float:
+    return float(struct.unpack("<f", struct.pack("<f", value))[0])
+
+
+def _as_protobufjs(message: Message) -> dict[str, Any]:
+    """`message` as protobufjs's toObject({defaults, longs: String, enums: String}) makes it.
+
+    Field names as in the .proto; 64-bit integers as decimal strings; enums by
+    name; an unset sub-message null; of a oneof only the member that is set.
+    """
+    out: dict[str, Any] = {}
+    for field in message.DESCRIPTOR.fields:
+        oneof = field.containing_oneof
+        if oneof is not None and message.WhichOneof(oneof.name) != field.name:
+            continue
+        value = getattr(message, field.name)
+        if field.is_repeated:
+            out[field.name] = [_scalar(field, item) for item in value]
+        elif field.type == FieldDescriptor.TYPE_MESSAGE:
+            out[field.name] = _as_protobufjs(value) if message.HasField(field.name) else None
+        else:
+            out[field.name] = _scalar(field, value)
+    return out
+
+
+def _scalar(field: FieldDescriptor, value: Any) -> Any:
+    if field.type == FieldDescriptor.TYPE_MESSAGE:
+        return _as_protobufjs(value)
+    if field.type == FieldDescriptor.TYPE_ENUM:
+        return field.enum_type.values_by_number[value].name
+    if field.type in (
+        FieldDescriptor.TYPE_UINT64,
+        FieldDescriptor.TYPE_INT64,
+        FieldDescriptor.TYPE_SINT64,
+        FieldDescriptor.TYPE_FIXED64,
+        FieldDescriptor.TYPE_SFIXED64,
+    ):
+        return str(value)
+    if field.type == FieldDescriptor.TYPE_FLOAT:
+        return _float32(value)
+    return value
+
+
+def _python_messages(path: Path) -> dict[tuple[str, int], tuple[int, int, bytes]]:
+    """(topic, MCAP sequence) -> (log time, publish time, payload), by the Python `mcap` reader."""
+    with path.open("rb") as stream:
+        return {
+            (channel.topic, message.sequence): (
+                message.log_time,
+                message.publish_time,
+                message.data,
+            )
+            for _, channel, message in make_reader(stream).iter_messages()
+        }
+
+
+def _by_key(messages: list[Found]) -> dict[tuple[str, int], Found]:
+    keyed = {(m["topic"], m["sequence"]): m for m in messages}
+    assert len(keyed) == len(messages), "two messages with one topic and sequence"
+    return keyed
+
+
+def _assert_decoded_like_maker(found: Found, payload: bytes) -> None:
+    """protobufjs's decoding of one message equals the maker's Python classes', field by field."""
+    topic, decoded = found["topic"], found["message"]
+    expected: Any = MAKER_TYPES[topic].FromString(payload)
+    assert "error" not in found, found["error"]
+    assert decoded["sequence"] == expected.sequence
+    assert decoded["timestamp_us"] == str(expected.timestamp_us)
+    if topic == TELEMETRY_TOPIC:
+        assert isinstance(expected, maker.EdgeTelemetry)
+        assert decoded["fw_mode"] == maker.FirmwareMode.Name(expected.fw_mode)
+        assert len(decoded["joint_pos"]) == JOINTS == len(expected.joint_pos)
+        assert decoded["joint_pos"] == [_float32(x) for x in expected.joint_pos]
+    elif topic == COMMANDS_TOPIC:
+        assert isinstance(expected, maker.CloudCommand)
+        assert expected.WhichOneof("command") == "velocity"
+        assert decoded["velocity"]["vx"] == _float32(expected.velocity.vx)
+    # And every other field the same way.
+    assert decoded == _as_protobufjs(expected)
+
+
+def test_a_walk_recording_opens_in_foxglove_and_decodes_as_the_makers_classes(
+    run: Run, node: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "walk.mcap"
+    result = run(*FAST, "--record", str(path), "walk", "--vx", "0.2", "--duration", "1")
+    assert result.exit_code == 0, result.stderr
+
+    status, found, stderr = read_with_foxglove(node, path)
+    assert status == 0, stderr
+    indexed, stream = found["indexed"], found["stream"]
+
+    # McapIndexedReader opened it (footer, summary, chunk indexes) as Foxglove opens a local file.
+    assert indexed["ok"], indexed.get("error")
+    assert indexed["header"]["library"].startswith("asimov-cli ")
+    assert indexed["header"]["profile"] == ""
+    assert indexed["chunkIndexes"], "no chunk index: Foxglove could not seek"
+    assert {c["compression"] for c in indexed["chunkIndexes"]} == {"zstd"}
+    for reader in (indexed, stream):
+        channels = {c["topic"]: c for c in reader["channels"]}
+        assert set(channels) == set(SCHEMA_NAMES)
+        for topic, channel in channels.items():
+            assert channel["messageEncoding"] == "protobuf"
+            assert channel["schemaEncoding"] == "protobuf"
+            assert channel["schemaName"] == SCHEMA_NAMES[topic]
+        assert {m["name"] for m in reader["metadata"]} == {"asimov", "sim"}
+        asimov = next(m["metadata"] for m in reader["metadata"] if m["name"] == "asimov")
+        assert asimov["source"] == "sim"
+    assert stream["complete"] and stream["error"] is None and stream["bytesRemaining"] == 0
+    assert found["decodeErrors"] == []
+
+    # The same messages as the Python `mcap` reader finds, with the same times.
+    python = _python_messages(path)
+    counts = Counter(topic for topic, _ in python)
+    assert counts[TELEMETRY_TOPIC] >= 10 and counts[COMMANDS_TOPIC] >= 2
+    assert indexed["counts"] == stream["counts"] == dict(counts)
+    assert indexed["statistics"]["channelMessageCounts"] == {t: str(n) for t, n in counts.items()}
+    for reader in (indexed, stream):
+        keyed = _by_key(reader["messages"])
+        assert set(keyed) == set(python)
+        for key, (log_time, publish_time, payload) in python.items():
+            assert keyed[key]["logTime"] == str(log_time)
+            assert keyed[key]["publishTime"] == str(publish_time)
+            _assert_decoded_like_maker(keyed[key], payload)
+            # Publish time is the message's own timestamp_us.
+            assert keyed[key]["publishTime"] == keyed[key]["message"]["timestamp_us"] + "000"
+
+    # The indexed reader gives log-time order, as Foxglove plays it.
+    log_times = [int(m["logTime"]) for m in indexed["messages"]]
+    assert log_times == sorted(log_times)
+
+    # The walk ended with a zero velocity, the last command recorded.
+    commands = sorted(
+        (m for m in indexed["messages"] if m["topic"] == COMMANDS_TOPIC),
+        key=lambda m: m["sequence"],
+    )
+    assert commands[0]["message"]["velocity"]["vx"] == _float32(0.2)
+    assert commands[-1]["message"]["velocity"] == {"vx": 0, "vy": 0, "vyaw": 0}
+
+
+def _chunk_records(data: bytes) -> list[tuple[int, int]]:
+    """Offset and length (opcode and length prefix included) of each whole Chunk record."""
+    offset, chunks = len(MAGIC), []
+    while offset + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, offset)
+        if offset + 9 + length > len(data):
+            break
+        if opcode == CHUNK_OPCODE:
+            chunks.append((offset, 9 + length))
+        offset += 9 + length
+    return chunks
+
+
+def _record_then_kill(path: Path, chunks: int) -> None:
+    """`asimov --sim record PATH`, killed (SIGKILL) once `chunks` chunks are on disk."""
+    with spawn([*FAST, "record", str(path), "--duration", "60"]) as child:
+        try:
+            deadline = time.monotonic() + 30
+            while not (path.exists() and len(_chunk_records(path.read_bytes())) >= chunks):
+                assert child.poll() is None, child.communicate()[1].decode()
+                assert time.monotonic() < deadline, "the recording wrote no chunks in 30 s"
+                time.sleep(0.1)
+        finally:
+            child.kill()
+            child.communicate(timeout=30)
+    assert child.returncode == -9
+
+
+def test_a_killed_recording_is_refused_by_the_indexed_reader_and_streams_to_its_last_chunk(
+    node: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "killed.mcap"
+    _record_then_kill(path, chunks=2)
+
+    status, found, stderr = read_with_foxglove(node, path)
+    indexed, stream = found["indexed"], found["stream"]
+    # No footer, no summary: what Foxglove says when such a file is opened.
+    assert status == INDEXED_REFUSED
+    assert not indexed["ok"]
+    assert "Expected MCAP magic" in indexed["error"]
+    assert "McapIndexedReader refused" in stderr
+    # The stream reader reads every chunk, without an error, and knows the file is not done.
+    assert not stream["complete"]
+    assert stream["error"] is None
+    assert stream["bytesRemaining"] == 0  # the kill left whole chunks only
+    assert stream["recordTypes"].get("Footer") is None
+    assert found["decodeErrors"] == []
+    with RecordingReader(path) as reader:
+        python = list(reader.messages())
+        assert not reader.complete
+    assert len(python) > 0
+    assert [(m["topic"], m["logTime"], m["publishTime"]) for m in stream["messages"]] == [
+        (m.topic, str(m.log_time_ns), str(m.publish_time_ns)) for m in python
+    ]
+    for found_message, recorded in zip(stream["messages"], python, strict=True):
+        _assert_decoded_like_maker(found_message, recorded.data)
+
+    # Cut inside the last chunk too: the stream reader stops at the chunk before it.
+    data = path.read_bytes()
+    start, length = _chunk_records(data)[-1]
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: start + length // 2])
+    status, cut_found, _ = read_with_foxglove(node, cut)
+    assert status == INDEXED_REFUSED and not cut_found["indexed"]["ok"]
+    cut_stream = cut_found["stream"]
+    assert not cut_stream["complete"] and cut_stream["error"] is None
+    assert cut_stream["bytesRemaining"] > 0
+    kept = cut_stream["messages"]
+    assert 0 < len(kept) < len(stream["messages"])
+    assert kept == stream["messages"][: len(kept)]
