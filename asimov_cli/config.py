@@ -4,8 +4,9 @@ Every setting is looked up flag first, then environment, then the selected
 profile in `profiles.toml`; the first one set wins (an empty environment
 variable counts as unset). Nothing here touches typer, rich or the network:
 `resolve_connection` is a pure function of what it is given, so every
-precedence case has a unit test. Only `profile_path` and `load_profile_file`
-read the environment's config directory and the disk.
+precedence case has a unit test. The profile file itself is read and checked
+by asimov_cli.profiles. `--sim` and `--replay` (a recording as the robot)
+take no room, credentials or profile.
 
     [profiles.lab]
     url = "wss://lab.example.com"
@@ -21,14 +22,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import stat
 import urllib.parse
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
-from asimov_cli.config_dir import config_dir
+from asimov_cli.profiles import (
+    PROFILE_KEYS,
+    TEXT_KEYS,
+    ProfileFile,
+    check_profile_permissions,
+)
 from asimov_cli.session.errors import UsageError
 
 DEFAULT_CONNECT_TIMEOUT_S = 10.0
@@ -38,7 +41,6 @@ MIN_TIMEOUT_S = 0.1
 MIN_REPLAY_SPEED = 0.01
 MAX_REPLAY_SPEED = 1000.0
 MAX_TIMEOUT_S = 86_400.0
-PROFILE_FILE_NAME = "profiles.toml"
 
 ENV_URL = "LIVEKIT_URL"
 ENV_TOKEN = "LIVEKIT_TOKEN"
@@ -48,10 +50,6 @@ ENV_ROOM = "ASIMOV_ROOM"
 ENV_ROBOT = "ASIMOV_ROBOT"
 ENV_PROFILE = "ASIMOV_PROFILE"
 
-_TEXT_KEYS = ("url", "room", "token", "api_key", "api_secret", "robot")
-_NUMBER_KEYS = ("connect_timeout", "discovery_timeout", "rejoin_timeout")
-PROFILE_KEYS = _TEXT_KEYS + _NUMBER_KEYS
-SECRET_KEYS = ("api_secret", "token")
 _ENV_BY_KEY = {
     "url": ENV_URL,
     "token": ENV_TOKEN,
@@ -128,94 +126,6 @@ class ConnectionOptions:
         return f"{room}{self.url}"
 
 
-@dataclass(frozen=True)
-class ProfileFile:
-    """A parsed `profiles.toml`: its path, permission bits, profiles and default name."""
-
-    path: Path
-    mode: int
-    profiles: Mapping[str, Mapping[str, str | float]]
-    default: str | None = None
-
-    @property
-    def holds_secret(self) -> bool:
-        """True when any profile carries an API secret or a token."""
-        return any(profile.get(key) for profile in self.profiles.values() for key in SECRET_KEYS)
-
-
-def profile_path(env: Mapping[str, str]) -> Path:
-    """`$ASIMOV_CONFIG_DIR/profiles.toml`, else the user config dir's (e.g. ~/.config/asimov)."""
-    return config_dir(env) / PROFILE_FILE_NAME
-
-
-def load_profile_file(path: Path) -> ProfileFile | None:
-    """Read and check the shape of a profile file; None when it does not exist."""
-    try:
-        raw = path.read_bytes()
-        mode = stat.S_IMODE(path.stat().st_mode)
-    except FileNotFoundError:
-        return None
-    except OSError as error:
-        raise UsageError(f"cannot read {path}: {error.strerror}") from None
-    import tomllib  # only when there is a profile file: `asimov --help` never reads one
-
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-        raise UsageError(f"{path} is not valid TOML: {error}") from None
-    return parse_profile_file(path, mode, data)
-
-
-def parse_profile_file(path: Path, mode: int, data: Mapping[str, object]) -> ProfileFile:
-    """Check a decoded profile file's shape; a UsageError names the first problem."""
-    unknown = sorted(set(data) - {"default", "profiles"})
-    if unknown:
-        raise UsageError(f"{path}: unknown top-level key {unknown[0]!r} (known: default, profiles)")
-    default = data.get("default")
-    if default is not None and not isinstance(default, str):
-        raise UsageError(f"{path}: 'default' must be a profile name (a string)")
-    tables = data.get("profiles", {})
-    if not isinstance(tables, dict):
-        raise UsageError(f"{path}: 'profiles' must be a table of [profiles.NAME] tables")
-    profiles: dict[str, dict[str, str | float]] = {}
-    for name, table in tables.items():
-        if not isinstance(table, dict):
-            raise UsageError(f"{path}: profiles.{name} must be a table")
-        profiles[name] = _parse_profile(path, name, table)
-    if default is not None and default not in profiles:
-        raise UsageError(f"{path}: default profile {default!r} is not defined")
-    return ProfileFile(path, mode, profiles, default)
-
-
-def _parse_profile(path: Path, name: str, table: dict[str, object]) -> dict[str, str | float]:
-    profile: dict[str, str | float] = {}
-    for key, value in table.items():
-        if key not in PROFILE_KEYS:
-            known = ", ".join(PROFILE_KEYS)
-            raise UsageError(f"{path}: profile {name!r} has unknown key {key!r} (known: {known})")
-        if key in _NUMBER_KEYS:
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise UsageError(f"{path}: profiles.{name}.{key} must be a number of seconds")
-            profile[key] = float(value)
-        elif isinstance(value, str):
-            profile[key] = value
-        else:
-            raise UsageError(f"{path}: profiles.{name}.{key} must be a string")
-    return profile
-
-
-def check_profile_permissions(profile_file: ProfileFile) -> str | None:
-    """Refuse a secret readable by other users; a warning line for any other loose file."""
-    if os.name == "nt" or not profile_file.mode & 0o077:
-        return None
-    path = profile_file.path
-    if profile_file.holds_secret:
-        raise UsageError(
-            f"{path} holds a secret but other users can read it; run: chmod 600 {path}"
-        )
-    return f"{path} is readable by other users (mode {profile_file.mode:o}); consider chmod 600"
-
-
 def resolve_connection(
     flags: ConnectionFlags,
     env: Mapping[str, str],
@@ -283,7 +193,7 @@ def parse_replay_speed(text: str | None) -> float:
 
 
 def _resolve_replay(flags: ConnectionFlags) -> ConnectionOptions:
-    given = [_FLAG_BY_KEY[key] for key in _TEXT_KEYS if getattr(flags, key) is not None]
+    given = [_FLAG_BY_KEY[key] for key in TEXT_KEYS if getattr(flags, key) is not None]
     if flags.profile is not None:
         given.append("--profile")
     if given:
@@ -296,7 +206,7 @@ def _resolve_replay(flags: ConnectionFlags) -> ConnectionOptions:
 
 
 def _resolve_sim(flags: ConnectionFlags) -> ConnectionOptions:
-    given = [_FLAG_BY_KEY[key] for key in _TEXT_KEYS if getattr(flags, key) is not None]
+    given = [_FLAG_BY_KEY[key] for key in TEXT_KEYS if getattr(flags, key) is not None]
     if flags.profile is not None:
         given.append("--profile")
     if given:
@@ -336,7 +246,7 @@ def _resolve_livekit(
             return str(value), _PROFILE
         return None, _UNSET
 
-    picked = {key: pick(key) for key in _TEXT_KEYS}
+    picked = {key: pick(key) for key in TEXT_KEYS}
     token, token_level = picked["token"]
     key_level = min(picked["api_key"][1], picked["api_secret"][1])
     if token is not None and token_level < key_level:

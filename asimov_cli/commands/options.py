@@ -15,13 +15,8 @@ from typing import Annotated
 import typer
 
 from asimov_cli.commands.output import user_errors
-from asimov_cli.config import (
-    ConnectionFlags,
-    ConnectionOptions,
-    load_profile_file,
-    profile_path,
-    resolve_connection,
-)
+from asimov_cli.config import ConnectionFlags, ConnectionOptions, resolve_connection
+from asimov_cli.profiles import load_profile_file, profile_path
 from asimov_cli.session.errors import AsimovError, ReadOnlySource
 
 _DEFERRED_ERROR = "asimov.connection_error"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -10,13 +11,11 @@ import pytest
 from asimov_cli.config import (
     ConnectionFlags,
     ConnectionOptions,
-    ProfileFile,
-    load_profile_file,
-    parse_profile_file,
-    profile_path,
+    parse_replay_speed,
     resolve_connection,
     validate_connection,
 )
+from asimov_cli.profiles import ProfileFile, load_profile_file, parse_profile_file, profile_path
 from asimov_cli.session.errors import UsageError
 
 PATH = Path("/home/user/.config/asimov/profiles.toml")
@@ -139,6 +138,35 @@ def test_sim_ignores_environment_and_profiles() -> None:
 def test_sim_refuses_other_connection_flags(flags: ConnectionFlags, flag: str) -> None:
     with pytest.raises(UsageError, match=f"cannot be used with {flag}$"):
         resolve_connection(flags, {}, None)
+
+
+def test_replay_ignores_environment_and_profiles_and_keeps_its_pace() -> None:
+    env = {"LIVEKIT_URL": "wss://x", "ASIMOV_PROFILE": "missing", "LIVEKIT_TOKEN": "t"}
+    flags = ConnectionFlags(replay="fall.mcap", replay_speed="MAX", replay_loop=True)
+    options = resolve_connection(flags, env, None)
+    assert options == ConnectionOptions(replay="fall.mcap", replay_speed=math.inf, replay_loop=True)
+    assert options.target == "the recording fall.mcap"
+    assert resolve_connection(ConnectionFlags(replay="f.mcap"), {}, None).replay_speed == 1.0
+
+
+@pytest.mark.parametrize(
+    ("text", "speed"), [("1", 1.0), ("0.25", 0.25), (" max ", math.inf), ("1000", 1000.0)]
+)
+def test_replay_speed_is_a_factor_or_max(text: str, speed: float) -> None:
+    assert parse_replay_speed(text) == speed
+
+
+@pytest.mark.parametrize("text", ["0", "-1", "0.001", "1001", "inf", "nan", "fast", ""])
+def test_a_replay_speed_out_of_range_is_refused(text: str) -> None:
+    with pytest.raises(UsageError, match=r"--replay-speed must be a number from 0\.01 to 1000"):
+        parse_replay_speed(text)
+
+
+def test_record_goes_with_any_live_source_but_not_with_a_replay() -> None:
+    sim = resolve_connection(ConnectionFlags(sim=True, record="r.mcap"), {}, None)
+    assert sim.record == "r.mcap" and sim.sim
+    with pytest.raises(UsageError, match="--record cannot be used with --replay"):
+        resolve_connection(ConnectionFlags(replay="a.mcap", record="b.mcap"), {}, None)
 
 
 def test_sim_settings_need_sim() -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from asimov_cli.config import profile_path
+from asimov_cli.profiles import profile_path
 from asimov_cli.tui.thresholds import (
     TempLevel,
     TempThresholds,
