@@ -21,6 +21,7 @@ from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import stderr_console, user_errors, write_line
 from asimov_cli.commands.signals import run_motion, signal_received
 from asimov_cli.config import ConnectionOptions
+from asimov_cli.model.text import escape_control
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
@@ -121,7 +122,7 @@ def _counts(recorder: Recorder) -> str:
     counts = recorder.counts
     return (
         f"{counts['telemetry']} telemetry frames, {counts['events']} events, "
-        f"{recorder.size / 1024:.1f} KiB to {recorder.path}"
+        f"{recorder.size / 1024:.1f} KiB to {escape_control(str(recorder.path))}"
     )
 
 

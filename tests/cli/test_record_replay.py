@@ -237,3 +237,21 @@ def test_diag_and_alerts_read_a_recording(run: Run, tmp_path: Path) -> None:
     alerts = run("--replay", str(path), "--replay-speed", "max", "alerts", "--json")
     assert alerts.exit_code == 0, alerts.stderr
     assert ndjson(alerts.stdout)[0]["alerts"] == []
+
+
+def test_stats_on_a_replay_measures_the_link_as_recorded(run: Run, tmp_path: Path) -> None:
+    path = tmp_path / "lossy.mcap"
+    live = run(
+        "--sim", "--sim-set", "telemetry_hz=50", "--sim-set", "drop_fraction=0.2",
+        "--sim-set", "seed=7", "--record", str(path), "stats", "--duration", "3", "--json",
+    )  # fmt: skip
+    assert live.exit_code == 0, live.stderr
+    replayed = run("--replay", str(path), "--replay-speed", "max", "stats", "--json")
+    assert replayed.exit_code == 0, replayed.stderr  # the recording ended the window
+    (was,) = ndjson(live.stdout)
+    (now,) = ndjson(replayed.stdout)
+    assert now["source"] == "recording"
+    held = recorded(path)["telemetry"]
+    assert now["frames"] == len(held) >= was["frames"]  # type: ignore[operator]
+    assert abs(now["rate_hz"] - was["rate_hz"]) <= 0.05 * was["rate_hz"]  # type: ignore[operator]
+    assert abs(now["loss"] - was["loss"]) <= 0.02  # type: ignore[operator]
