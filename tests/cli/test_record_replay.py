@@ -255,3 +255,16 @@ def test_stats_on_a_replay_measures_the_link_as_recorded(run: Run, tmp_path: Pat
     assert now["frames"] == len(held) >= was["frames"]  # type: ignore[operator]
     assert abs(now["rate_hz"] - was["rate_hz"]) <= 0.05 * was["rate_hz"]  # type: ignore[operator]
     assert abs(now["loss"] - was["loss"]) <= 0.02  # type: ignore[operator]
+
+
+def test_a_played_trajectory_is_recorded_frame_for_frame(
+    run: Run, sim_robots: list[SimRobot], tmp_path: Path
+) -> None:
+    path = tmp_path / "wave.mcap"
+    result = run(*FAST, "--record", str(path), "play-trajectory", "examples/wave.json")
+    assert result.exit_code == 0, result.stderr
+    (robot,) = sim_robots
+    sent = [data for *_, data in recorded(path)["commands"]]
+    assert sent == [c.payload for c in robot.commands]
+    kinds = [maker.CloudCommand.FromString(data).WhichOneof("command") for data in sent]
+    assert kinds.count("trajectory") >= 10 and kinds[-1] == "mode"  # ends with STAND

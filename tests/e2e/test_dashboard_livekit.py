@@ -33,6 +33,8 @@ from asimov_protocol.v1 import edge_cloud_pb2 as maker
 from test_cli_livekit import BOUND_S, asimov, robot
 from test_motion_livekit import Received, received, received_when
 
+from asimov_cli.recording.reader import RecordingReader
+
 pytestmark = pytest.mark.livekit
 env = test_cli_livekit.env  # the fixture: a user's environment for this test's room
 
@@ -61,7 +63,7 @@ class Dashboard:
     gone at its end (killed if it still runs) and the pty is closed.
     """
 
-    def __init__(self, env: dict[str, str]) -> None:
+    def __init__(self, env: dict[str, str], *options: str) -> None:
         master, slave = pty.openpty()
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", ROWS, COLUMNS, 0, 0))
         keep = {
@@ -71,7 +73,7 @@ class Dashboard:
         }
         self.master = master
         self.process = subprocess.Popen(
-            asimov("dashboard"),
+            asimov(*options, "dashboard"),
             env=keep | {"TERM": "xterm-256color"},
             stdin=slave,
             stdout=slave,
@@ -272,8 +274,13 @@ def test_keys_in_a_terminal_reach_the_robot(env: dict[str, str], tmp_path: Path)
 
 
 def test_sigterm_while_a_key_is_held_ends_with_a_zero(env: dict[str, str], tmp_path: Path) -> None:
+    """Also recorded (--record): SIGTERM still finishes the file, and it holds every command."""
     record = tmp_path / "commands.ndjson"
-    with robot(env, "--record", str(record)), Dashboard(env) as dashboard:
+    recording = tmp_path / "drive.mcap"
+    with (
+        robot(env, "--record", str(record)),
+        Dashboard(env, "--record", str(recording)) as dashboard,
+    ):
         dashboard.wait_for(" FRESH ")
         dashboard.hold(b"a", 1.2)
         dashboard.process.send_signal(signal.SIGTERM)  # within a repeat of the last: still held
@@ -289,3 +296,7 @@ def test_sigterm_while_a_key_is_held_ends_with_a_zero(env: dict[str, str], tmp_p
     assert last.is_zero and last.sequence > motion[-1].sequence, why
     assert LEAVE_ALT_SCREEN in dashboard.output, dashboard.tail()
     no_traceback(dashboard)
+    with RecordingReader(recording) as reader:
+        sent = [m.data for m in reader.messages() if m.topic == "commands"]
+    assert reader.complete and reader.damage is None
+    assert [maker.CloudCommand.FromString(data) for data in sent] == [c.command for c in commands]
