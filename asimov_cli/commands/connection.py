@@ -39,6 +39,7 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
     and RecordingFailed when `--record`'s file cannot be created. With a
     recording the session's taps write to it; it is finished (its summary
     written) after the session closed, so the last command sent is in it.
+    A session that never opened (no server, no robot) leaves no file.
     Waiting for the first telemetry is the caller's job.
     """
     from asimov_cli.session.session import RobotSession  # asyncio and protobuf: not for --help
@@ -48,9 +49,14 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
     async with contextlib.AsyncExitStack() as stack:
         if recorder is not None:
             await stack.enter_async_context(recorder)
-        transport, sim_settings = await _transport(options, stack)
-        session = RobotSession(transport, taps=[recorder] if recorder is not None else [])
-        await stack.enter_async_context(session)
+        try:
+            transport, sim_settings = await _transport(options, stack)
+            session = RobotSession(transport, taps=[recorder] if recorder is not None else [])
+            await stack.enter_async_context(session)
+        except BaseException:
+            if recorder is not None:
+                recorder.discard()  # nothing was recorded: the name is free to try again
+            raise
         if recorder is not None:
             recorder.on_failure = session.report_fault
             _describe_recording(recorder, transport, sim_settings)

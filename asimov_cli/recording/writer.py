@@ -196,6 +196,16 @@ class Recorder:
             if self.on_failure is not None:
                 self.on_failure(error)
 
+    def discard(self) -> None:
+        """Close and delete the file if it holds no message yet (the session never opened)."""
+        if self._finished or self.counts.total():
+            return
+        self._finished = True
+        with contextlib.suppress(OSError):
+            self._stream.close()
+        with contextlib.suppress(OSError):
+            self.path.unlink()
+
     def finish(self) -> None:
         """Write the summary and close the file; RecordingFailed if any write failed."""
         if self._finished:

@@ -268,3 +268,15 @@ def test_a_played_trajectory_is_recorded_frame_for_frame(
     assert sent == [c.payload for c in robot.commands]
     kinds = [maker.CloudCommand.FromString(data).WhichOneof("command") for data in sent]
     assert kinds.count("trajectory") >= 10 and kinds[-1] == "mode"  # ends with STAND
+
+
+def test_a_session_that_never_opened_leaves_no_file(run: Run, tmp_path: Path) -> None:
+    path = tmp_path / "r.mcap"
+    closed_port = ("--url", "ws://127.0.0.1:9", "--api-key", "k", "--api-secret", "s")
+    result = run(
+        *closed_port, "--room", "r", "--connect-timeout", "1", "--record", str(path),
+        "tail", "telemetry",
+    )  # fmt: skip
+    assert result.exit_code == 1
+    assert "cannot reach LiveKit server" in result.stderr
+    assert not path.exists()  # so the same command can simply be run again

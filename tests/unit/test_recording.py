@@ -233,3 +233,15 @@ def test_a_cut_or_corrupted_file_plays_an_intact_prefix_then_names_the_damage(
     assert sequences == list(range(len(sequences)))
     if cut < len(finished_file):
         assert reader.damage is not None or reader.complete
+
+
+def test_discard_removes_a_file_with_nothing_in_it_and_only_such_a_file(tmp_path: Path) -> None:
+    empty = Recorder.create(tmp_path / "empty.mcap")
+    empty.discard()
+    assert not (tmp_path / "empty.mcap").exists()
+    full = Recorder.create(tmp_path / "full.mcap")
+    record_frames(full, 1)
+    full.discard()
+    full.finish()
+    with RecordingReader(tmp_path / "full.mcap") as reader:
+        assert len(list(reader.messages())) == 1
