@@ -142,6 +142,8 @@ async def measure(
                 frame = await frames.within(wait_s)
                 note_interruptions()
                 if frames.ended:
+                    if session.source_ended and not window.started:
+                        raise NotReached("the recording holds no telemetry")
                     if session.source_ended:
                         break  # the recording is over: so is the window
                     raise LinkError("the link closed while measuring telemetry")

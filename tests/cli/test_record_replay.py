@@ -280,3 +280,23 @@ def test_a_session_that_never_opened_leaves_no_file(run: Run, tmp_path: Path) ->
     assert result.exit_code == 1
     assert "cannot reach LiveKit server" in result.stderr
     assert not path.exists()  # so the same command can simply be run again
+
+
+def test_a_recording_without_telemetry_is_exit_3_for_the_readers_of_telemetry(
+    run: Run, tmp_path: Path
+) -> None:
+    from asimov_cli.recording.writer import Recorder
+    from asimov_cli.wire import edge_cloud_pb2 as pb
+
+    path = tmp_path / "events-only.mcap"
+    recorder = Recorder.create(path)
+    event = pb.EdgeEvent(sequence=1, diagnostics=pb.EdgeDiagnostics(provisioned=True))
+    recorder.on_event(event.SerializeToString(), 1_700_000_000_000_000, event)
+    recorder.finish()
+    for verb in (["tail", "telemetry"], ["stats"], ["alerts"]):
+        result = run("--replay", str(path), "--replay-speed", "max", *verb)
+        assert result.exit_code == 3, (verb, result.stderr)
+        assert result.stderr.splitlines() == ["asimov: error: the recording holds no telemetry"]
+    diag = run("--replay", str(path), "--replay-speed", "max", "diag", "--json")
+    assert diag.exit_code == 0, diag.stderr
+    assert ndjson(diag.stdout)[0]["link"]["frames"] == 0  # type: ignore[index]
