@@ -7,11 +7,13 @@
             ...
     # leaving the block writes the summary: a complete, indexed file
 
-Chunks are zstd-compressed and closed every `flush_interval` seconds (and
-fsync'd), so a process killed or a machine losing power leaves every chunk
-but the last few seconds' readable: `mcap recover` (the MCAP CLI) rebuilds
-the index of such a file. Any write error (a full disk) becomes one
-RecordingFailed, after which the recorder writes nothing more.
+Chunks are zstd-compressed and closed every `flush_interval` seconds, and
+fsync'd in a worker thread (a slow disk never holds up the event loop, which
+runs a motion's re-sends and its final zero), so a process killed or a
+machine losing power leaves every chunk but the last few seconds' readable:
+`mcap recover` (the MCAP CLI) rebuilds the index of such a file. Any write
+error (a full disk) becomes one RecordingFailed, after which the recorder
+writes nothing more.
 """
 
 from __future__ import annotations
@@ -70,6 +72,8 @@ class Recorder:
         self._sequences: Counter[str] = Counter()
         self._flushed_at = monotonic()
         self._ticker: asyncio.Task[None] | None = None
+        self._syncing: asyncio.Future[None] | None = None
+        self._reported = False
         self._finished = False
         self._size = 0
         self._guarded(self._start)
@@ -143,7 +147,38 @@ class Recorder:
     def _flush(self) -> None:
         self._flushed_at = self._monotonic()
         self._writer.flush()  # type: ignore[no-untyped-call]
-        os.fsync(self._stream.fileno())
+        self._sync()
+
+    def _sync(self) -> None:
+        """fsync the file: in a worker thread when an event loop runs, so a slow disk
+        never holds up the loop (a motion's re-sends and its final zero run on it).
+
+        One at a time: a chunk closed while the last fsync runs is covered by the next.
+        """
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:
+            os.fsync(self._stream.fileno())
+            return
+        if self._syncing is not None and not self._syncing.done():
+            return
+        self._syncing = loop.run_in_executor(None, os.fsync, self._stream.fileno())
+        self._syncing.add_done_callback(self._synced)
+
+    def _synced(self, done: asyncio.Future[None]) -> None:
+        if done.cancelled() or self._finished or self.failure is not None:
+            return
+        error = done.exception()
+        if error is not None:
+            reason = error.strerror if isinstance(error, OSError) else None
+            self.failure = RecordingFailed(f"recording to {self.path} failed: {reason or error}")
+            self._report()
+
+    def _report(self) -> None:
+        """Tell `on_failure` (the session) of the failure, once."""
+        if self.failure is not None and self.on_failure is not None and not self._reported:
+            self._reported = True
+            self.on_failure(self.failure)
 
     def _guarded(self, write: Callable[[], object]) -> None:
         """Run one write; its first failure becomes `failure`, raised by every later call."""
@@ -178,6 +213,9 @@ class Recorder:
             self._ticker.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await self._ticker
+        if self._syncing is not None:
+            with contextlib.suppress(OSError):
+                await self._syncing  # its error, if any, is already the failure
         try:
             self.finish()
         except RecordingFailed:
@@ -192,9 +230,8 @@ class Recorder:
                 await asyncio.sleep(self.flush_interval)
                 if self._monotonic() - self._flushed_at >= self.flush_interval:
                     self.flush()
-        except RecordingFailed as error:
-            if self.on_failure is not None:
-                self.on_failure(error)
+        except RecordingFailed:
+            self._report()
 
     def discard(self) -> None:
         """Close and delete the file if it holds no message yet (the session never opened)."""

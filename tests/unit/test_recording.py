@@ -245,3 +245,38 @@ def test_discard_removes_a_file_with_nothing_in_it_and_only_such_a_file(tmp_path
     full.finish()
     with RecordingReader(tmp_path / "full.mcap") as reader:
         assert len(list(reader.messages())) == 1
+
+
+async def test_fsync_runs_off_the_event_loop_and_its_failure_is_reported(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import asyncio
+    import threading
+
+    from asimov_cli.recording import writer
+
+    threads: list[str] = []
+
+    def failing_fsync(fd: int) -> None:
+        threads.append(threading.current_thread().name)
+        raise OSError(errno.EIO, os.strerror(errno.EIO))
+
+    failures: list[Exception] = []
+    recorder = Recorder.create(tmp_path / "eio.mcap", flush_interval=0.0)
+    recorder.on_failure = failures.append
+    monkeypatch.setattr(writer.os, "fsync", failing_fsync)
+    with pytest.raises(RecordingFailed):  # finishing says so too, with no session to tell
+        async with recorder:
+            record_frames(recorder, 1)  # closes a chunk: its fsync goes to a thread
+            for _ in range(100):
+                if failures:
+                    break
+                await asyncio.sleep(0.01)
+            assert threads and threads[0] != threading.current_thread().name
+            await asyncio.sleep(0.05)
+            # Told once, however many flushes then failed.
+            assert [str(f) for f in failures] == [
+                f"recording to {tmp_path / 'eio.mcap'} failed: {os.strerror(errno.EIO)}"
+            ]
+            with pytest.raises(RecordingFailed):
+                record_frames(recorder, 1)  # and the recorder has stopped
