@@ -480,10 +480,14 @@ def test_walk_does_not_resume_after_the_sdk_reconnects(env: dict[str, str], tmp_
         if command.is_motion:
             assert command.command.timestamp_us < cut_us + SECOND_US, command
             assert command.received_us - command.command.timestamp_us < SECOND_US, command
-    # The final zero reached the robot, or the user was told it did not.
+    # The final zero reached the robot, or the user was told it did not: it could not be
+    # sent, or it was sent but the robot (silent after a slow resume) never confirmed it.
     if not commands[-1].is_zero:
-        assert summary["final_error"] is not None, summary
-        assert "zero velocity NOT delivered" in stderr, stderr
+        if summary["final_error"] is not None:
+            assert "zero velocity NOT delivered" in stderr, stderr
+        else:
+            assert summary["final_confirmed"] is False, summary
+            assert "not confirmed by the robot" in stderr, stderr
 
 
 # ------------------------------------------------------------------ modes
