@@ -79,7 +79,13 @@ class Recorder:
         self._guarded(self._start)
 
     @classmethod
-    def create(cls, path: Path, **options: float) -> Recorder:
+    def create(
+        cls,
+        path: Path,
+        *,
+        flush_interval: float = FLUSH_INTERVAL_S,
+        monotonic: Callable[[], float] = time.monotonic,
+    ) -> Recorder:
         """A recorder writing a new file at `path`; it refuses to replace an existing one.
 
         UsageError (exit 2) when the file exists, RecordingFailed (exit 1) when it
@@ -92,7 +98,7 @@ class Recorder:
         except OSError as error:
             raise RecordingFailed(f"cannot record to {path}: {error.strerror or error}") from None
         try:
-            return cls(path, stream, **options)  # type: ignore[arg-type]
+            return cls(path, stream, flush_interval=flush_interval, monotonic=monotonic)
         except BaseException:
             stream.close()
             raise
@@ -170,8 +176,7 @@ class Recorder:
             return
         error = done.exception()
         if error is not None:
-            reason = error.strerror if isinstance(error, OSError) else None
-            self.failure = RecordingFailed(f"recording to {self.path} failed: {reason or error}")
+            self.failure = self._failed(error)
             self._report()
 
     def _report(self) -> None:
@@ -187,9 +192,12 @@ class Recorder:
         try:
             write()
         except Exception as error:  # whatever stops the file, the motion must stop too
-            reason = error.strerror if isinstance(error, OSError) else None
-            self.failure = RecordingFailed(f"recording to {self.path} failed: {reason or error}")
+            self.failure = self._failed(error)
             raise self.failure from None
+
+    def _failed(self, error: BaseException) -> RecordingFailed:
+        reason = error.strerror if isinstance(error, OSError) else None
+        return RecordingFailed(f"recording to {self.path} failed: {reason or error}")
 
     @property
     def size(self) -> int:

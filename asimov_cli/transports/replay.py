@@ -55,8 +55,7 @@ class ReplayTransport(Transport):
         self.passes = 0  # how many times the recording was played to its end
         self._monotonic = monotonic
         self._sleep = sleep
-        self._reader: RecordingReader | None = None
-        self._metadata: dict[str, str] = {}
+        self._reader: RecordingReader | None = None  # the pass being played, or the last
         self._player: asyncio.Task[None] | None = None
 
     @property
@@ -69,7 +68,8 @@ class ReplayTransport(Transport):
 
     def metadata(self) -> dict[str, str]:
         """The recording's own `asimov` metadata, once read, and the file."""
-        return {**self._metadata, "source": "replay", "replay_of": str(self.path)}
+        recorded = self._reader.metadata.get(ASIMOV_METADATA, {}) if self._reader else {}
+        return {**recorded, "source": "replay", "replay_of": str(self.path)}
 
     async def open(self, sink: TransportSink) -> None:
         self._reader = RecordingReader(self.path)  # BadRecording for a missing or non-MCAP file
@@ -86,13 +86,11 @@ class ReplayTransport(Transport):
             self._player = None
         if self._reader is not None:
             self._reader.close()
-            self._reader = None
 
     async def _play(self, sink: TransportSink, reader: RecordingReader) -> None:
         await self._wait_for_readers(sink)
         while True:
             played = await self._play_once(sink, reader)
-            self._metadata = reader.metadata.get(ASIMOV_METADATA, self._metadata)
             reader.close()
             if reader.damage is not None:
                 sink.on_link_lost(BadRecording(f"{self.path}: {reader.damage}"))
@@ -125,7 +123,6 @@ class ReplayTransport(Transport):
             else:
                 sink.on_event(message.data, received_us)
             played += 1
-            self._metadata = reader.metadata.get(ASIMOV_METADATA, self._metadata)
         return played
 
     async def _wait_for_readers(self, sink: TransportSink) -> None:
