@@ -12,6 +12,8 @@ import abc
 from collections.abc import Callable
 from typing import Protocol
 
+from asimov_cli.wire.protocols import WireProtocol
+
 
 class TransportSink(Protocol):
     """Where a transport delivers what it receives. Called on the event loop thread."""
@@ -49,8 +51,12 @@ class Transport(abc.ABC):
         """Connect and start delivering to `sink`; raise a LinkError if that fails."""
 
     @abc.abstractmethod
-    async def send_command(self, payload: bytes) -> None:
-        """Send one encoded CloudCommand reliably to the robot."""
+    async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
+        """Send one encoded command (CloudCommand or RobotCommand) to the robot.
+
+        Reliably, unless `lossy` and the link has a lossy commands track
+        (`commands_track`): then as one frame on it, which may be dropped.
+        """
 
     @abc.abstractmethod
     async def close(self) -> None:
@@ -79,6 +85,23 @@ class Transport(abc.ABC):
         """Who is on the other end, as text (robot identity, room...): kept in recordings."""
         return {"source": self.description}
 
+    @property
+    def protocol(self) -> WireProtocol:
+        """Which protocol the robot speaks; known once `open` has returned."""
+        return WireProtocol.CLOUD
+
+    @property
+    def commands_track(self) -> bool:
+        """True when the robot takes streamed setpoints on the lossy `commands` data track."""
+        return False
+
+    async def system_info(self) -> str | None:
+        """The robot's answer to the RPC `edge.getSystemInfo` (raw text), None without RPC.
+
+        Raises LinkError when the robot has RPC but the call fails or times out.
+        """
+        return None
+
 
 CommandHandler = Callable[[bytes, int], None]
 """Called on the robot side with (payload, received_us) for each command packet."""
@@ -93,7 +116,7 @@ class RobotEndpoint(abc.ABC):
 
     @abc.abstractmethod
     def push_telemetry(self, payload: bytes) -> bool:
-        """Offer one telemetry frame (lossy, never blocks); False when it was dropped."""
+        """Offer one telemetry (or RobotState) frame (lossy, never blocks); False when dropped."""
 
     @abc.abstractmethod
     async def send_event(self, payload: bytes) -> None:

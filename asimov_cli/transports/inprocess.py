@@ -9,10 +9,12 @@ are waiting are dropped, as LiveKit's `try_push` does).
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 
 from asimov_cli.session.errors import LinkError
 from asimov_cli.session.transport import CommandHandler, RobotEndpoint, Transport, TransportSink
 from asimov_cli.wire.codec import now_us
+from asimov_cli.wire.protocols import WireProtocol
 
 TELEMETRY_QUEUE_FRAMES = 16
 
@@ -20,7 +22,15 @@ TELEMETRY_QUEUE_FRAMES = 16
 class InProcessLink:
     """Both ends of one in-process link: `link.client` for the session, `link.robot` for the sim."""
 
-    def __init__(self) -> None:
+    def __init__(
+        self, protocol: WireProtocol = WireProtocol.CLOUD, *, commands_track: bool = False
+    ) -> None:
+        self.protocol = protocol
+        # The SDK protocol's lossy commands track (in process, it loses nothing).
+        self.commands_track = commands_track
+        self.lossy_commands = 0
+        # The robot's answer to the RPC edge.getSystemInfo (SDK protocol), set by its side.
+        self.system_info: Callable[[], str] | None = None
         self.client = _ClientEnd(self)
         self.robot = _RobotEnd(self)
         self.sink: TransportSink | None = None
@@ -36,10 +46,12 @@ class _ClientEnd(Transport):
     async def open(self, sink: TransportSink) -> None:
         self._link.sink = sink
 
-    async def send_command(self, payload: bytes) -> None:
+    async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
         handler = self._link.on_command
         if handler is None:
             raise LinkError("the simulated robot is not running")
+        if lossy and self._link.commands_track:
+            self._link.lossy_commands += 1
         asyncio.get_running_loop().call_soon(handler, bytes(payload), now_us())
 
     async def close(self) -> None:
@@ -50,7 +62,22 @@ class _ClientEnd(Transport):
         return "the built-in simulated robot"
 
     def metadata(self) -> dict[str, str]:
-        return {"source": "sim", "robot_identity": "sim"}
+        return {"source": "sim", "robot_identity": "sim", "protocol": str(self._link.protocol)}
+
+    @property
+    def protocol(self) -> WireProtocol:
+        return self._link.protocol
+
+    @property
+    def commands_track(self) -> bool:
+        return self._link.commands_track
+
+    async def system_info(self) -> str | None:
+        handler = self._link.system_info
+        if handler is None:
+            return None
+        await asyncio.sleep(0)  # an answer comes on a later loop turn, as over a network
+        return handler()
 
 
 class _RobotEnd(RobotEndpoint):

@@ -75,7 +75,7 @@ class ReplayTransport(Transport):
         self._reader = RecordingReader(self.path)  # BadRecording for a missing or non-MCAP file
         self._player = asyncio.create_task(self._play(sink, self._reader))
 
-    async def send_command(self, payload: bytes) -> None:
+    async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
         raise ReadOnlySource(f"{self.description} cannot take commands")
 
     async def close(self) -> None:

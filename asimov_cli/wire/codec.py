@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
-from google.protobuf.message import DecodeError
+from google.protobuf.message import DecodeError, Message
 
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
@@ -180,18 +180,46 @@ def serial_ahead(a: int, b: int) -> bool:
     return 0 < ((a - b) & _UINT32) < 0x80000000
 
 
-class CommandEncoder:
-    """Wraps command bodies in CloudCommand envelopes for one session.
+class SequenceCounter:
+    """Command sequence numbers for one session: one above the last, never 0.
 
-    Every envelope carries `timestamp_us` and a sequence number one above the
-    last. By default numbering starts at `first_sequence`; with `clock_seeded`
-    it follows the cross-process rule instead: each number is the last one plus
+    By default numbering starts at `first_sequence`; with `clock_seeded` it
+    follows the cross-process rule instead: each number is the last one plus
     one, but never below `clock_sequence(now)`, and never 0. A process started
     later therefore never sends a lower number than one started earlier, as
     long as no process sends more than 100 commands per second for long (each
     would run ahead of the clock) and the wall clock does not step back. How
     the robot scopes and orders sequence numbers is not published (facts §3),
-    so this is the safe reading: a later `asimov stop` is always newer.
+    so this is the safe reading: a later `asimov stop` is always newer. Both
+    protocols (CloudCommand, RobotCommand) number their commands this way.
+    """
+
+    def __init__(self, first_sequence: int = 1, *, clock_seeded: bool = False) -> None:
+        self._clock_seeded = clock_seeded
+        # Clock-seeded: the first number takes the clock (read when it is used).
+        self._next: int | None = None if clock_seeded else (first_sequence & _UINT32) or 1
+
+    def peek(self, clock_us: int) -> int:
+        """The number a command built at `clock_us` would carry."""
+        last = self._next
+        if not self._clock_seeded:
+            assert last is not None
+            return last
+        clock = clock_sequence(clock_us)
+        if last is None or serial_ahead(clock, last):
+            return clock
+        return last
+
+    def take(self, sequence: int) -> None:
+        """`sequence` (from `peek`) was used: the next is one above it, skipping 0 on wrap."""
+        self._next = ((sequence + 1) & _UINT32) or 1
+
+
+class CommandEncoder:
+    """Wraps command bodies in CloudCommand envelopes for one session.
+
+    Every envelope carries `timestamp_us` and the next number of a
+    `SequenceCounter` (see there for `first_sequence` and `clock_seeded`).
     """
 
     def __init__(
@@ -202,29 +230,17 @@ class CommandEncoder:
         clock_seeded: bool = False,
     ) -> None:
         self._clock_us = clock_us
-        self._clock_seeded = clock_seeded
-        # Clock-seeded: the first envelope takes the clock (read when it is built).
-        self._next: int | None = None if clock_seeded else first_sequence
+        self._sequence = SequenceCounter(first_sequence, clock_seeded=clock_seeded)
 
     @property
     def next_sequence(self) -> int:
         """The sequence number the next envelope would carry if it were built now."""
-        return self._sequence_at(self._clock_us())
-
-    def _sequence_at(self, clock_us: int) -> int:
-        last = self._next
-        if not self._clock_seeded:
-            assert last is not None
-            return last
-        clock = clock_sequence(clock_us)
-        if last is None or serial_ahead(clock, last):
-            return clock
-        return last or 1
+        return self._sequence.peek(self._clock_us())
 
     def envelope(self, body: CommandBody) -> pb.CloudCommand:
         """The next CloudCommand for `body`; raises CommandError if it is too large."""
         timestamp_us = self._clock_us()
-        sequence = self._sequence_at(timestamp_us)
+        sequence = self._sequence.peek(timestamp_us)
         cmd = pb.CloudCommand(timestamp_us=timestamp_us, sequence=sequence)
         if isinstance(body, pb.VelocityCommand):
             cmd.velocity.CopyFrom(body)
@@ -239,7 +255,7 @@ class CommandEncoder:
             raise CommandError(
                 f"command is {size} bytes, over the {MAX_COMMAND_BYTES}-byte packet limit"
             )
-        self._next = (sequence + 1) & _UINT32
+        self._sequence.take(sequence)
         return cmd
 
 
@@ -258,7 +274,8 @@ class DecodeStats:
         return self.empty + self.malformed
 
 
-def _parse(message: pb.EdgeTelemetry | pb.EdgeEvent, payload: bytes, stats: DecodeStats) -> bool:
+def parse_into(message: Message, payload: bytes, stats: DecodeStats) -> bool:
+    """Parse `payload` into `message`; False (and a count in `stats`) when it cannot be read."""
     if not payload:
         stats.empty += 1
         stats.last_error = f"empty {type(message).__name__} payload"
@@ -276,13 +293,13 @@ def _parse(message: pb.EdgeTelemetry | pb.EdgeEvent, payload: bytes, stats: Deco
 def decode_telemetry(payload: bytes, stats: DecodeStats) -> pb.EdgeTelemetry | None:
     """Parse one telemetry frame; None (and a count in `stats`) when it cannot be read."""
     message = pb.EdgeTelemetry()
-    return message if _parse(message, payload, stats) else None
+    return message if parse_into(message, payload, stats) else None
 
 
 def decode_event(payload: bytes, stats: DecodeStats) -> pb.EdgeEvent | None:
     """Parse one system event; None (and a count in `stats`) when it cannot be read."""
     message = pb.EdgeEvent()
-    return message if _parse(message, payload, stats) else None
+    return message if parse_into(message, payload, stats) else None
 
 
 def decode_command(payload: bytes) -> pb.CloudCommand | None:

@@ -10,7 +10,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-GENERATED = ("asimov_cli/wire/edge_cloud_pb2.py", "asimov_cli/wire/edge_cloud_pb2.pyi")
+GENERATED = (
+    "asimov_cli/wire/edge_cloud_pb2.py",
+    "asimov_cli/wire/edge_cloud_pb2.pyi",
+    "asimov_cli/wire/robot_io_pb2.py",
+    "asimov_cli/wire/robot_io_pb2.pyi",
+)
 
 
 @pytest.fixture(scope="module")
@@ -37,6 +42,6 @@ def test_committed_file_is_byte_identical_to_a_fresh_generation(
     assert committed == fresh, f"{relative} is stale: run PYTHON={sys.executable} scripts/gen-proto"
 
 
-def test_generation_writes_only_the_two_files(regenerated: Path) -> None:
+def test_generation_writes_only_the_generated_files(regenerated: Path) -> None:
     made = sorted(str(p.relative_to(regenerated)) for p in regenerated.rglob("*") if p.is_file())
     assert made == sorted(GENERATED)

@@ -38,7 +38,7 @@ class FakeTransport(Transport):
     async def open(self, sink: TransportSink) -> None:
         self.sink = sink
 
-    async def send_command(self, payload: bytes) -> None:
+    async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
         self.payloads.append(payload)
 
     async def close(self) -> None:

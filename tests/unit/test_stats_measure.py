@@ -58,7 +58,7 @@ class FakeSource(Transport):
         elif self.ending == "lost":
             sink.on_link_lost(RobotLeft("the robot left the room"))
 
-    async def send_command(self, payload: bytes) -> None:
+    async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
         raise AssertionError("stats sends nothing")
 
     async def close(self) -> None:
