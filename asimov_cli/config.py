@@ -14,6 +14,7 @@ take no room, credentials or profile.
     api_key = "APIxxxx"
     api_secret = "..."        # a secret: the file must then be chmod 600
     robot = "robot-0042"      # the robot's participant identity (optional)
+    protocol = "auto"         # auto (from the robot's track), cloud or sdk (optional)
 
     default = "lab"           # used when neither --profile nor ASIMOV_PROFILE is set
 """
@@ -33,6 +34,7 @@ from asimov_cli.profiles import (
     check_profile_permissions,
 )
 from asimov_cli.session.errors import UsageError
+from asimov_cli.wire.protocols import PROTOCOL_CHOICES, WireProtocol
 
 DEFAULT_CONNECT_TIMEOUT_S = 10.0
 DEFAULT_DISCOVERY_TIMEOUT_S = 10.0
@@ -49,6 +51,7 @@ ENV_API_SECRET = "LIVEKIT_API_SECRET"
 ENV_ROOM = "ASIMOV_ROOM"
 ENV_ROBOT = "ASIMOV_ROBOT"
 ENV_PROFILE = "ASIMOV_PROFILE"
+ENV_PROTOCOL = "ASIMOV_PROTOCOL"
 
 _ENV_BY_KEY = {
     "url": ENV_URL,
@@ -84,6 +87,8 @@ class ConnectionFlags:
     replay_speed: str | None = None
     replay_loop: bool = False
     record: str | None = None
+    protocol: str | None = None
+    allow_version_skew: bool = False
 
 
 @dataclass(frozen=True)
@@ -94,7 +99,9 @@ class ConnectionOptions:
     `sim_settings` are raw `KEY=VALUE` overrides of the simulator's SimConfig.
     `replay` is a recording to play as the robot (`replay_speed`: its pace, `math.inf`
     as fast as possible; `replay_loop`: start over at its end); `record` is an MCAP
-    file to record this session to.
+    file to record this session to. `protocol` is the one the robot must speak
+    (None: whichever its track says); `allow_version_skew` lets commands go to
+    an SDK robot that reports another protocol version.
     """
 
     sim: bool = False
@@ -113,6 +120,8 @@ class ConnectionOptions:
     replay_speed: float = 1.0
     replay_loop: bool = False
     record: str | None = None
+    protocol: WireProtocol | None = None
+    allow_version_skew: bool = False
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     @property
@@ -152,9 +161,37 @@ def resolve_connection(
         options = _resolve_livekit(flags, env, profile_file)
     if flags.record is not None:
         options = dataclasses.replace(options, record=flags.record)
+    protocol = flags.protocol
+    if not (options.sim or options.replay):  # they take no environment or profile
+        protocol = protocol or env.get(ENV_PROTOCOL) or _profile_protocol(flags, env, profile_file)
+    options = dataclasses.replace(
+        options,
+        protocol=parse_protocol(protocol),
+        allow_version_skew=flags.allow_version_skew,
+    )
     if validate:
         validate_connection(options)
     return options
+
+
+def parse_protocol(text: str | None) -> WireProtocol | None:
+    """`--protocol` (or ASIMOV_PROTOCOL, or a profile's `protocol`): None for auto."""
+    if text is None or text.strip().lower() == "auto":
+        return None
+    value = text.strip().lower()
+    if value not in PROTOCOL_CHOICES:
+        raise UsageError(f"--protocol must be one of {', '.join(PROTOCOL_CHOICES)}, got {text!r}")
+    return WireProtocol(value)
+
+
+def _profile_protocol(
+    flags: ConnectionFlags, env: Mapping[str, str], profile_file: ProfileFile | None
+) -> str | None:
+    name = flags.profile or env.get(ENV_PROFILE) or None
+    if profile_file is not None:
+        name = name or profile_file.default
+    value = _select_profile(name, profile_file).get("protocol") if name else None
+    return None if value is None else str(value)
 
 
 def _check_recording_flags(flags: ConnectionFlags) -> None:

@@ -15,12 +15,14 @@ from pathlib import Path
 
 from asimov_cli.config_dir import config_dir
 from asimov_cli.session.errors import UsageError
+from asimov_cli.wire.protocols import PROTOCOL_CHOICES
 
 PROFILE_FILE_NAME = "profiles.toml"
 
 TEXT_KEYS = ("url", "room", "token", "api_key", "api_secret", "robot")
 NUMBER_KEYS = ("connect_timeout", "discovery_timeout", "rejoin_timeout")
-PROFILE_KEYS = TEXT_KEYS + NUMBER_KEYS
+CHOICE_KEYS = ("protocol",)  # auto, cloud or sdk (asimov_cli.wire.protocols)
+PROFILE_KEYS = TEXT_KEYS + NUMBER_KEYS + CHOICE_KEYS
 SECRET_KEYS = ("api_secret", "token")
 
 
@@ -93,6 +95,11 @@ def _parse_profile(path: Path, name: str, table: dict[str, object]) -> dict[str,
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise UsageError(f"{path}: profiles.{name}.{key} must be a number of seconds")
             profile[key] = float(value)
+        elif key in CHOICE_KEYS:
+            if value not in PROTOCOL_CHOICES:
+                choices = ", ".join(PROTOCOL_CHOICES)
+                raise UsageError(f"{path}: profiles.{name}.{key} must be one of {choices}")
+            profile[key] = str(value)
         elif isinstance(value, str):
             profile[key] = value
         else:

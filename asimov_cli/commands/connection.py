@@ -51,8 +51,13 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
             await stack.enter_async_context(recorder)
         try:
             transport, sim_settings = await _transport(options, stack)
-            session = RobotSession(transport, taps=[recorder] if recorder is not None else [])
+            session = RobotSession(
+                transport,
+                taps=[recorder] if recorder is not None else [],
+                allow_version_skew=options.allow_version_skew,
+            )
             await stack.enter_async_context(session)
+            _check_protocol(options, transport)
         except BaseException:
             if recorder is not None:
                 recorder.discard()  # nothing was recorded: the name is free to try again
@@ -99,27 +104,53 @@ async def _transport(
         connect_timeout=options.connect_timeout,
         discovery_timeout=options.discovery_timeout,
         rejoin_timeout=options.rejoin_timeout,
+        protocol=options.protocol,
     )
     return transport, None
+
+
+def _check_protocol(options: ConnectionOptions, transport: Transport) -> None:
+    """UsageError when `--protocol` names another protocol than the robot speaks.
+
+    A LiveKit transport refuses such a robot as it finds it; the simulator and
+    a recording know theirs once open. Either way nothing has been sent.
+    """
+    wanted = options.protocol
+    if wanted is not None and transport.protocol is not wanted:
+        raise UsageError(
+            f"{transport.description} speaks the {transport.protocol} protocol, not {wanted} "
+            "as --protocol says; nothing was sent"
+        )
 
 
 def _recorder(path: str) -> Recorder:
     from asimov_cli.recording.writer import Recorder
 
-    return Recorder.create(Path(path))
+    # The robot's protocol is known once the transport opened: _describe_recording tells it.
+    return Recorder.create(Path(path), protocol=None)
 
 
 def _describe_recording(
     recorder: Recorder, transport: Transport, sim_settings: dict[str, str] | None
 ) -> None:
-    """Who was recorded, as the recording's metadata (never a token or a secret)."""
+    """Who was recorded, and in which protocol, as the recording's metadata (never a secret).
+
+    Called once the session opened, when the transport knows the protocol: the
+    recorder then registers that protocol's channels and writes what it held.
+    """
     import datetime
 
     from asimov_cli import __version__
-    from asimov_cli.recording.format import ASIMOV_METADATA, SIM_METADATA
+    from asimov_cli.recording.format import ASIMOV_METADATA, PROTOCOL_KEY, SIM_METADATA
 
+    recorder.set_protocol(transport.protocol)
     started = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-    about = {**transport.metadata(), "asimov_version": __version__, "started_utc": started}
+    about = {
+        **transport.metadata(),
+        PROTOCOL_KEY: str(transport.protocol),
+        "asimov_version": __version__,
+        "started_utc": started,
+    }
     recorder.add_metadata(ASIMOV_METADATA, about)
     if sim_settings is not None:
         recorder.add_metadata(SIM_METADATA, sim_settings)

@@ -70,7 +70,7 @@ async def _damp(
 
     async with open_session(conn) as robot:
         before = await robot.wait_for_telemetry(conn.discovery_timeout)
-        if before.mode is not RobotMode.DAMP and not yes:
+        if not before.mode.limp and not yes:
             risk = (
                 f"the robot is in {before.mode}: DAMP makes every joint limp and a standing "
                 "robot collapses"

@@ -132,7 +132,7 @@ Robot = Annotated[
         "--robot",
         metavar="IDENTITY",
         help="The robot's participant identity (default: whoever publishes the "
-        "telemetry track). (env: ASIMOV_ROBOT)",
+        "telemetry or state track). (env: ASIMOV_ROBOT)",
         rich_help_panel=CONNECTION,
     ),
 ]
@@ -174,6 +174,26 @@ RejoinTimeout = Annotated[
         metavar="S",
         help="Seconds to wait for a robot that left the room (a restart) to come back "
         "before giving up. Default: 10.",
+        rich_help_panel=CONNECTION,
+    ),
+]
+
+
+ProtocolChoice = Annotated[
+    str | None,
+    typer.Option(
+        "--protocol",
+        metavar="auto|cloud|sdk",
+        help="The robot's protocol; auto: from its data track (telemetry: cloud, state: sdk). "
+        "(env: ASIMOV_PROTOCOL)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+AllowVersionSkew = Annotated[
+    bool,
+    typer.Option(
+        "--allow-version-skew",
+        help="Command an sdk robot that reports another protocol_version.",
         rich_help_panel=CONNECTION,
     ),
 ]

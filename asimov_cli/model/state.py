@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import StrEnum
 
-from asimov_cli.model.modes import RobotMode, mode_from_telemetry
+from asimov_cli.model.modes import RobotMode, mode_from_control, mode_from_telemetry
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io_pb2 as io
+from asimov_cli.wire.protocols import WireProtocol
 
 # The vendor SDK's thresholds (facts §3).
 STALE_AFTER_S = 0.5
@@ -15,21 +17,33 @@ LOST_AFTER_S = 2.0
 
 @dataclass(frozen=True, slots=True)
 class TelemetryFrame:
-    """One decoded EdgeTelemetry with the time it was received.
+    """One decoded robot state frame with the time it was received.
 
-    `received_us` is wall-clock µs since the epoch (for output; in a replay,
-    when the recording received it); `received_mono` is the monotonic clock in
-    seconds (for freshness); `size` is its length on the wire in bytes.
+    `message` is an EdgeTelemetry: as received from a cloud-protocol robot, or
+    filled from the RobotState of an SDK-protocol robot (`state`, kept whole
+    for what EdgeTelemetry has no place for: battery, diagnostics, protocol
+    version, epoch; see `robot_io.state_as_telemetry`). `received_us` is
+    wall-clock µs since the epoch (for output; in a replay, when the recording
+    received it); `received_mono` is the monotonic clock in seconds (for
+    freshness); `size` is its length on the wire in bytes.
     """
 
     message: pb.EdgeTelemetry
     received_us: int
     received_mono: float
     size: int = 0
+    state: io.RobotState | None = None
+
+    @property
+    def protocol(self) -> WireProtocol:
+        """Which protocol the frame came in."""
+        return WireProtocol.CLOUD if self.state is None else WireProtocol.SDK
 
     @property
     def mode(self) -> RobotMode:
         """The firmware mode this frame reports, by name."""
+        if self.state is not None:
+            return mode_from_control(self.state.current_mode)
         return mode_from_telemetry(self.message.fw_mode)
 
     @property

@@ -170,7 +170,7 @@ async def _send_again(
     while result.final_confirmed is False and time.monotonic() + RETRY_S < deadline:
         if session.health is LinkHealth.FRESH:
             latest = session.latest
-            return latest is not None and latest.mode is not RobotMode.DAMP
+            return latest is not None and not latest.mode.limp
         wait_s = min(session.lost_after, deadline - time.monotonic())
         try:
             await session.wait_for_telemetry(wait_s)

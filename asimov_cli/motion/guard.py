@@ -14,7 +14,10 @@ starts. Before each command it calls `check()`, which raises when:
   firmware accepts a trajectory in DAMP and engages PD on the limp robot;
 - the link is lost for good (the link's own error);
 - a tap failed: the recording this motion was writing cannot be written
-  (`session.fault`, RecordingFailed).
+  (`session.fault`, RecordingFailed);
+- the robot's firmware restarted (SDK protocol: a new `firmware_epoch_id`,
+  a state sequence or firmware clock that fell back; RobotRestarted, exit 1):
+  held motion is released, as the vendor SDK does.
 
 Between sends, `pause()` sleeps but wakes at once on a stop, interruption or loss.
 """
@@ -24,6 +27,7 @@ from __future__ import annotations
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import LinkHealth
 from asimov_cli.session.errors import LinkInterrupted, RobotWentLimp, StoppedByPeer
+from asimov_cli.session.sdk import RobotRestarted
 from asimov_cli.session.session import RobotSession
 
 
@@ -34,6 +38,7 @@ class MotionGuard:
         self.session = session
         self._stops = session.stop_count
         self._interruptions = session.interruption_count
+        self._restarts = session.state_watch.restarts
         self._was_active = False  # seen in STAND or MOVE since the motion started
         self.went_limp = False
         self.check_mode()
@@ -46,7 +51,7 @@ class MotionGuard:
         mode = latest.mode
         if mode in (RobotMode.STAND, RobotMode.MOVE):
             self._was_active = True
-        elif mode is RobotMode.DAMP and self._was_active:
+        elif mode.limp and self._was_active:
             self.went_limp = True
 
     def check(self) -> None:
@@ -62,6 +67,9 @@ class MotionGuard:
                 f"the link to the robot was interrupted ({session.last_interruption}); "
                 "motion ended and is not resumed"
             )
+        watch = session.state_watch
+        if watch.restarts > self._restarts:
+            raise RobotRestarted(f"robot restarted ({watch.last_restart}); motion released")
         self.check_mode()
         if self.went_limp:
             raise RobotWentLimp(

@@ -28,7 +28,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import LinkHealth
 from asimov_cli.motion.ending import MotionResult, ZeroNotDelivered, send_final
 from asimov_cli.motion.guard import MotionGuard
@@ -236,8 +235,8 @@ class Teleop:
             label = "LINK LOST" if health is LinkHealth.LOST else str(health).upper()
             return f"no motion: link {label}"
         latest = session.latest
-        if self._guard is None and latest is not None and latest.mode is RobotMode.DAMP:
-            return "no motion: the robot is in DAMP (press t to stand)"
+        if self._guard is None and latest is not None and latest.mode.limp:
+            return f"no motion: the robot is in {latest.mode} (press t to stand)"
         return None
 
     async def _send_velocity(self, velocity: tuple[float, float, float], now: float) -> None:

@@ -62,9 +62,9 @@ class PlayOptions:
 
 def check_start(mode: RobotMode, from_damp: bool) -> None:
     """NotReached (exit 3) for a robot that must not start a trajectory session now."""
-    if mode is RobotMode.DAMP and not from_damp:
+    if mode.limp and not from_damp:
         raise NotReached(
-            "the robot is in DAMP: run `asimov stand` first, or pass --from-damp to drive the "
+            f"the robot is in {mode}: run `asimov stand` first, or pass --from-damp to drive the "
             "limp robot from its measured pose; nothing was sent"
         )
     if mode is RobotMode.MOVE:

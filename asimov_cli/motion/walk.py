@@ -96,8 +96,8 @@ def check_pacing(rate_hz: float, duration_s: float | None) -> None:
 
 def refuse_damp(mode: RobotMode, what: str) -> None:
     """NotReached (exit 3) for a robot in DAMP: it must be stood up first."""
-    if mode is RobotMode.DAMP:
-        raise NotReached(f"the robot is in DAMP: run `asimov stand` first; {what} was not sent")
+    if mode.limp:
+        raise NotReached(f"the robot is in {mode}: run `asimov stand` first; {what} was not sent")
 
 
 async def walk(

@@ -8,6 +8,13 @@
 The session owns decoding, the command envelope (timestamp and sequence), the
 latest state, the link's freshness and fan-out of telemetry and events to any
 number of readers. Transports only move bytes.
+
+It speaks whichever protocol the transport found the robot speaking
+(`transport.protocol`): the seed's CloudCommand/EdgeTelemetry, or the vendor
+SDK's RobotCommand/RobotState (see sdk.py). Verbs and views see one model
+either way: `TelemetryFrame` (with the RobotState kept on `frame.state`) and
+the CloudCommand each `send` returns, which names what was sent and its
+sequence; the bytes on the wire are the robot's protocol's, never the other's.
 """
 
 from __future__ import annotations
@@ -30,12 +37,15 @@ from asimov_cli.model.state import (
     TelemetryFrame,
     link_health,
 )
+from asimov_cli.session import sdk
 from asimov_cli.session.errors import AsimovError, LinkError, NotReached, ReadOnlySource
 from asimov_cli.session.notices import STOP_TOPIC, StopRequest, read_stop_notice, stop_notice
 from asimov_cli.session.tap import SessionTap
 from asimov_cli.session.transport import Transport
-from asimov_cli.wire import codec
+from asimov_cli.wire import codec, robot_io
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io_pb2 as io
+from asimov_cli.wire.protocols import WireProtocol
 
 T = TypeVar("T")
 _CLOSED = object()
@@ -82,6 +92,7 @@ class RobotSession:
         clock_us: Callable[[], int] = codec.now_us,
         joint_limits: Mapping[str, JointLimit | None] | None = None,
         taps: Sequence[SessionTap] = (),
+        allow_version_skew: bool = False,
     ) -> None:
         self.transport = transport
         self.taps = list(taps)
@@ -92,6 +103,10 @@ class RobotSession:
         self._clock_us = clock_us
         # Sequence numbers follow the wall clock, so a later process's command is newer.
         self._encoder = codec.CommandEncoder(clock_us, clock_seeded=True)
+        self._robot_encoder = robot_io.RobotCommandEncoder(clock_us, clock_seeded=True)
+        self.allow_version_skew = allow_version_skew
+        # The SDK protocol's state rules: restarts, duplicates (unused for the cloud protocol).
+        self.state_watch = sdk.StateWatch()
         self.telemetry_stats = codec.DecodeStats()
         self.event_stats = codec.DecodeStats()
         self.latest: TelemetryFrame | None = None
@@ -140,16 +155,42 @@ class RobotSession:
                 self._events.publish(_CLOSED)
                 self._wake()
 
+    @property
+    def protocol(self) -> WireProtocol:
+        """The protocol the robot speaks (the transport's finding, once open)."""
+        return self.transport.protocol
+
     # --------------------------------------------------- TransportSink side
     def on_telemetry(self, payload: bytes, received_us: int) -> None:
         """Decode and fan out one frame; bad bytes are only counted."""
+        if self.protocol is WireProtocol.SDK:
+            self._on_state(payload, received_us)
+            return
         message = codec.decode_telemetry(payload, self.telemetry_stats)
         if message is None:
             return
         frame = TelemetryFrame(message, received_us, self._monotonic(), len(payload))
+        self._deliver(frame, payload, message)
+
+    def _on_state(self, payload: bytes, received_us: int) -> None:
+        state = robot_io.decode_state(payload, self.telemetry_stats)
+        if state is None:
+            return
+        restarts = self.state_watch.restarts
+        if not self.state_watch.admit(state):
+            return
+        telemetry = robot_io.state_as_telemetry(state)
+        frame = TelemetryFrame(telemetry, received_us, self._monotonic(), len(payload), state)
+        self._deliver(frame, payload, state)
+        if self.state_watch.restarts > restarts:
+            self._raise_alarm()
+
+    def _deliver(
+        self, frame: TelemetryFrame, payload: bytes, message: pb.EdgeTelemetry | io.RobotState
+    ) -> None:
         self.latest = frame
         for tap in self._working_taps():
-            self._call_tap(tap.on_telemetry, payload, received_us, message)
+            self._call_tap(tap.on_telemetry, payload, frame.received_us, message)
         self._telemetry.publish(frame)
         self._wake()
 
@@ -253,13 +294,51 @@ class RobotSession:
         if isinstance(body, pb.TrajectoryRequest) and body.HasField("full"):
             for segment in body.full.segments:
                 check_positions(segment.positions, self.joint_limits)
+        if self.protocol is WireProtocol.SDK:
+            return await self._send_robot_command(body)
         command = self._encoder.envelope(body)
         payload = command.SerializeToString()
         await self.transport.send_command(payload)
-        self.sent.append(command)
-        for tap in self._working_taps():
-            self._call_tap(tap.on_command, payload, self._clock_us(), command)
+        self._sent(command, payload, command)
         return command
+
+    async def _send_robot_command(self, body: codec.CommandBody) -> pb.CloudCommand:
+        """Send `body` as a RobotCommand; the CloudCommand returned names it and its sequence.
+
+        The command copies `firmware_epoch_id` from the latest RobotState, so it
+        waits for the first (up to `lost_after`) when none has come yet; it is
+        refused (VersionSkew, exit 3) while the robot reports a protocol version
+        other than ours, unless the session allows skew.
+        """
+        wire_body = sdk.firmware_body(body)  # before any await: refused bodies send nothing
+        state = self.state_watch.latest
+        if state is None:
+            await self.wait_for_telemetry(self.lost_after)
+            state = self.state_watch.latest
+            assert state is not None
+        sdk.check_version(state, self.allow_version_skew)
+        command = self._robot_encoder.command(wire_body, state.firmware_epoch_id)
+        payload = command.SerializeToString()
+        if self.transport.commands_track and sdk.streamed(body):
+            await self.transport.send_command(payload, lossy=True)
+        else:
+            await self.transport.send_command(payload)
+        named = pb.CloudCommand(timestamp_us=command.timestamp_us, sequence=command.sequence)
+        if isinstance(body, pb.VelocityCommand):
+            named.velocity.CopyFrom(body)
+        elif isinstance(body, pb.ModeCommand):
+            named.mode.CopyFrom(body)
+        else:
+            named.trajectory.CopyFrom(body)
+        self._sent(named, payload, command)
+        return named
+
+    def _sent(
+        self, named: pb.CloudCommand, payload: bytes, wire: pb.CloudCommand | io.RobotCommand
+    ) -> None:
+        self.sent.append(named)
+        for tap in self._working_taps():
+            self._call_tap(tap.on_command, payload, self._clock_us(), wire)
 
     async def stop(self) -> pb.CloudCommand:
         """Send a zero velocity."""

@@ -1,10 +1,17 @@
 """`LiveKitTransport`: the client side of a link to a robot in a LiveKit room.
 
-Telemetry arrives on the robot's data track `telemetry`, system events as
-reliable data packets with topic `system`, and commands leave as reliable
-data packets with topic `commands`, addressed to the robot alone.
+A robot speaks one of two protocols, and is recognised by its data track:
+- `telemetry` (the seed's protocol): EdgeTelemetry frames on that track,
+  system events as reliable data packets with topic `system`;
+- `state` (the vendor SDK's): RobotState frames on that track, no events.
+Commands of either leave as reliable data packets with topic `commands`,
+addressed to the robot alone. An SDK robot whose participant attribute
+`asimov.commands_track` is "1" also takes streamed setpoints on a lossy data
+track `commands` that this client publishes (`send_command(..., lossy=True)`).
+With `protocol` given, only a robot on that protocol is taken: one found on
+the other is refused, so one protocol's bytes never reach the other's robot.
 
-The robot is the participant that publishes the `telemetry` data track, or
+The robot is the participant that publishes such a data track, or
 the one named by `robot_identity`. When it leaves, the transport waits
 `rejoin_timeout` seconds for it to come back (a restart, a network blip)
 before it reports RobotLeft; telemetry resumes by itself when the track is
@@ -18,7 +25,7 @@ import contextlib
 import logging
 
 from livekit import rtc
-from livekit.rtc.participant import PublishDataError
+from livekit.rtc.participant import PublishDataError, PublishDataTrackError
 
 from asimov_cli.session.errors import (
     AsimovError,
@@ -33,13 +40,20 @@ from asimov_cli.session.transport import Transport, TransportSink
 from asimov_cli.transports.livekit_connect import (
     COMMANDS_TOPIC,
     SYSTEM_TOPIC,
-    TELEMETRY_TRACK,
     connect_room,
     disconnect_reason,
     leave_room,
 )
 from asimov_cli.transports.livekit_token import check_token, read_claims
 from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
+from asimov_cli.wire.protocols import (
+    COMMANDS_TRACK_ATTRIBUTE,
+    SYSTEM_INFO_RPC,
+    TRACK_PROTOCOL,
+    WireProtocol,
+)
+
+SYSTEM_INFO_TIMEOUT_S = 5.0
 
 log = logging.getLogger(__name__)
 
@@ -56,8 +70,10 @@ class LiveKitTransport(Transport):
         connect_timeout: float = 10.0,
         discovery_timeout: float = 10.0,
         rejoin_timeout: float = 10.0,
+        protocol: WireProtocol | None = None,
     ) -> None:
         self.url = url
+        self.wanted_protocol = protocol  # None: whichever the robot's track says
         self.robot_identity = robot_identity
         self.connect_timeout = connect_timeout
         self.discovery_timeout = discovery_timeout
@@ -75,6 +91,9 @@ class LiveKitTransport(Transport):
         self._lost: LinkError | None = None
         self._closing = False
         self._drains: set[asyncio.Task[None]] = set()
+        self._protocol: WireProtocol | None = None
+        self._refused: AsimovError | None = None  # a robot on the other protocol than --protocol
+        self._commands_track: rtc.LocalDataTrack | None = None
 
     @property
     def description(self) -> str:
@@ -89,6 +108,38 @@ class LiveKitTransport(Transport):
         if self._room is not None:
             about["client_identity"] = self._room.local_participant.identity
         return about
+
+    @property
+    def protocol(self) -> WireProtocol:
+        return self._protocol or self.wanted_protocol or WireProtocol.CLOUD
+
+    @property
+    def commands_track(self) -> bool:
+        if self._protocol is not WireProtocol.SDK:
+            return False
+        robot = self._remote_robot()
+        return robot is not None and robot.attributes.get(COMMANDS_TRACK_ATTRIBUTE) == "1"
+
+    def _remote_robot(self) -> rtc.RemoteParticipant | None:
+        room, robot = self._room, self._robot
+        if room is None or robot is None:
+            return None
+        return room.remote_participants.get(robot)
+
+    async def system_info(self) -> str | None:
+        """Ask the robot's `edge.getSystemInfo` RPC (payload "{}"); LinkError if it fails."""
+        room, robot = self._room, self._robot
+        if room is None or robot is None or not room.isconnected():
+            raise LinkError(f"not connected to {self.description}")
+        try:
+            return await room.local_participant.perform_rpc(
+                destination_identity=robot,
+                method=SYSTEM_INFO_RPC,
+                payload="{}",
+                response_timeout=SYSTEM_INFO_TIMEOUT_S,
+            )
+        except rtc.RpcError as exc:
+            raise LinkError(f"{SYSTEM_INFO_RPC} failed: {exc.message}") from None
 
     @property
     def robot(self) -> str | None:
@@ -132,13 +183,16 @@ class LiveKitTransport(Transport):
             if self.robot_identity is not None:
                 what = f"robot {self.robot_identity} not in room {self.room_name}"
             else:
+                tracks = [t for t, p in TRACK_PROTOCOL.items() if self.wanted_protocol in (None, p)]
                 what = (
                     f"no robot in room {self.room_name} (no participant publishes "
-                    f"a {TELEMETRY_TRACK!r} data track)"
+                    f"a {' or '.join(repr(t) for t in tracks)} data track)"
                 )
             raise RobotNotFound(
                 f"{what} within {self.discovery_timeout:g} s; participants seen: {seen}"
             ) from None
+        if self._refused is not None:
+            raise self._refused
         if self._lost is not None:  # the server dropped us while we looked
             raise self._lost
 
@@ -157,9 +211,11 @@ class LiveKitTransport(Transport):
             await leave_room(room)
 
     # -------------------------------------------------------------- commands
-    async def send_command(self, payload: bytes) -> None:
+    async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
         if self._lost is not None:
             raise self._lost
+        if lossy and self.commands_track and await self._push_command(payload):
+            return
         if len(payload) > MAX_COMMAND_BYTES:
             raise UsageError(
                 f"command is {len(payload)} bytes, over the {MAX_COMMAND_BYTES}-byte packet limit"
@@ -185,6 +241,35 @@ class LiveKitTransport(Transport):
             ) from None
         except PublishDataError as exc:
             raise LinkError(f"sending a command to robot {robot} failed: {exc.message}") from None
+
+    async def _push_command(self, payload: bytes) -> bool:
+        """One frame on the lossy `commands` data track; False to send it reliably instead.
+
+        The track is published on first use. A frame pushed too fast is dropped,
+        as a lossy track may drop it (True: it counts as sent); a track that
+        cannot be published, or is no longer, falls back to the reliable path
+        (and is published again next time).
+        """
+        room = self._room
+        if room is None or not room.isconnected():
+            return False
+        track = self._commands_track
+        if track is None or not track.is_published():
+            try:
+                async with asyncio.timeout(self.connect_timeout):
+                    track = await room.local_participant.publish_data_track(name=COMMANDS_TOPIC)
+            except (TimeoutError, PublishDataTrackError) as exc:
+                log.warning("cannot publish the lossy commands track: %s", exc)
+                return False
+            self._commands_track = track
+        try:
+            track.try_push(rtc.DataTrackFrame(payload=bytes(payload)))
+        except rtc.PushFrameError as exc:
+            if track.is_published():
+                return True  # pushed too fast: dropped, as a lossy track may drop it
+            log.warning("lossy commands track push failed: %s", exc)
+            return False
+        return True
 
     async def send_notice(self, topic: str, payload: bytes) -> bool:
         """Publish a reliable notice to everyone in the room (the robot ignores its topic)."""
@@ -233,13 +318,34 @@ class LiveKitTransport(Transport):
     def _on_data_track_published(self, track: rtc.RemoteDataTrack) -> None:
         publisher = track.publisher_identity
         self._saw(publisher)
-        if track.info.name != TELEMETRY_TRACK:
+        protocol = TRACK_PROTOCOL.get(track.info.name)
+        if protocol is None:
             return
-        if self._robot is None:
-            self._robot = publisher
-        if publisher != self._robot:
-            log.warning("ignoring telemetry from %s: the robot is %s", publisher, self._robot)
+        if self._robot is not None and publisher != self._robot:
+            log.warning(
+                "ignoring %s from %s: the robot is %s", track.info.name, publisher, self._robot
+            )
             return
+        wanted = self.wanted_protocol
+        if wanted is not None and protocol is not wanted:
+            if self._found.is_set():
+                return
+            self._refused = UsageError(
+                f"robot {publisher} speaks the {protocol} protocol (it publishes "
+                f"{track.info.name!r}), not {wanted} as --protocol says; nothing was sent"
+            )
+            self._found.set()  # discovery raises it
+            return
+        if self._protocol is not None and protocol is not self._protocol:
+            log.warning(
+                "robot %s also publishes %r; keeping the %s protocol found first",
+                publisher,
+                track.info.name,
+                self._protocol,
+            )
+            return
+        self._robot = publisher
+        self._protocol = protocol
         self._robot_present = True
         self._cancel_rejoin_timer()
         if self._reader is not None:

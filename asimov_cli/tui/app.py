@@ -26,7 +26,6 @@ from textual.containers import Container, Vertical
 from textual.events import AppBlur
 from textual.widgets import Footer
 
-from asimov_cli.model.modes import RobotMode
 from asimov_cli.motion.teleop import Teleop
 from asimov_cli.session.errors import LinkError
 from asimov_cli.session.session import RobotSession
@@ -245,7 +244,7 @@ class DashboardApp(App[int]):
         if self.teleop is None:
             return
         latest = self.board.latest
-        if latest is not None and latest.mode is RobotMode.DAMP:
+        if latest is not None and latest.mode.limp:
             await self._send_mode("DAMP")
             return
         mode = str(latest.mode) if latest is not None else "an unknown mode"

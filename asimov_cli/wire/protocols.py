@@ -23,7 +23,10 @@ class WireProtocol(StrEnum):
     SDK = "sdk"
 
 
-TRACK_PROTOCOL: dict[str, WireProtocol] = {"telemetry": WireProtocol.CLOUD, "state": WireProtocol.SDK}
+TRACK_PROTOCOL: dict[str, WireProtocol] = {
+    "telemetry": WireProtocol.CLOUD,
+    "state": WireProtocol.SDK,
+}
 """The robot's data track name -> the protocol it speaks."""
 
 PROTOCOL_CHOICES = ("auto", "cloud", "sdk")

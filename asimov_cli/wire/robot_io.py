@@ -31,7 +31,10 @@ PROTOCOL_VERSION = 1
 EOL_FIELD_NUMBER = 9
 """RobotCommand's factory end-of-line arm in the maker's proto; absent from ours."""
 
-_ARM_OF_CONTROL = {io.COMMAND_CONTROL_POLICY: "policy", io.COMMAND_CONTROL_TRAJECTORY: "all_trajectory"}
+_ARM_OF_CONTROL = {
+    io.COMMAND_CONTROL_POLICY: "policy",
+    io.COMMAND_CONTROL_TRAJECTORY: "all_trajectory",
+}
 
 
 def trajectory_target(
@@ -96,7 +99,9 @@ class RobotCommandEncoder:
 def check_robot_command(cmd: io.RobotCommand) -> None:
     """CommandError unless `cmd` has one of the shapes the robot requires (module docstring)."""
     if cmd.protocol_version != PROTOCOL_VERSION:
-        raise codec.CommandError(f"protocol_version must be {PROTOCOL_VERSION}, got {cmd.protocol_version}")
+        raise codec.CommandError(
+            f"protocol_version must be {PROTOCOL_VERSION}, got {cmd.protocol_version}"
+        )
     if cmd.sequence == 0:
         raise codec.CommandError("a RobotCommand sequence must never be 0")
     arm = cmd.WhichOneof("command_data")
@@ -135,7 +140,7 @@ def decode_robot_command(payload: bytes) -> io.RobotCommand | None:
     message = io.RobotCommand()
     try:
         message.ParseFromString(payload)
-    except Exception:  # noqa: BLE001 - any parse failure means "not a RobotCommand"
+    except Exception:
         return None
     return message
 

@@ -201,10 +201,11 @@ def test_sequence_counts_up_by_one_and_time_comes_from_the_clock(kinds: list[str
     assert encoder.next_sequence == 41 + len(kinds)
 
 
-def test_sequence_wraps_like_the_uint32_it_travels_in() -> None:
+def test_sequence_wraps_like_the_uint32_it_travels_in_and_skips_0() -> None:
     encoder = codec.CommandEncoder(ticking(), first_sequence=2**32 - 1)
     assert encoder.envelope(codec.zero_velocity()).sequence == 2**32 - 1
-    assert encoder.envelope(codec.zero_velocity()).sequence == 0
+    assert encoder.envelope(codec.zero_velocity()).sequence == 1
+    assert codec.CommandEncoder(ticking(), first_sequence=0).next_sequence == 1
 
 
 def test_default_clock_is_wall_time_in_microseconds() -> None:

@@ -1,0 +1,158 @@
+"""What the session does differently for a robot that speaks the SDK protocol.
+
+- `StateWatch` applies the vendor SDK's rules to successive RobotStates: a
+  duplicate or reordered frame is dropped; a state sequence that falls back by
+  more than 1000, a firmware clock that goes back more than 1 s, or a new
+  `firmware_epoch_id` (or `protocol_version`) is a firmware restart, which
+  releases any motion (see guard.MotionGuard).
+- `firmware_body` turns a command body of the cloud protocol's shape into
+  what a RobotCommand carries. A trajectory target is converted from the
+  motor space of telemetry and trajectory files (ankle motors A/B at 4/5 and
+  10/11) to the firmware's (ankle pitch/roll there), and checked against the
+  published pitch and roll limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from asimov_cli.model.joints import (
+    ANKLE_PAIRS,
+    ANKLE_PITCH_LIMIT,
+    ANKLE_ROLL_LIMIT,
+    JointLimitError,
+    ankle_motors,
+    ankle_name,
+    ankle_pitch_roll,
+)
+from asimov_cli.session.errors import LinkError, NotReached
+from asimov_cli.wire import codec, robot_io
+from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io_pb2 as io
+
+SEQUENCE_RESTART_GAP = 1000
+"""A state sequence this far behind the last one means the firmware restarted (the SDK's rule)."""
+CLOCK_RESTART_US = 1_000_000
+"""A firmware clock this far behind the last frame's means the firmware restarted."""
+_UINT32 = 0xFFFFFFFF
+
+
+class VersionSkew(NotReached):
+    """The robot reports a protocol version this build does not speak: watch, do not command."""
+
+
+class RobotRestarted(LinkError):
+    """The robot's firmware restarted during a motion: held motion is released."""
+
+
+@dataclass
+class StateWatch:
+    """The latest admitted RobotState and the restarts seen (see the module docstring)."""
+
+    latest: io.RobotState | None = None
+    restarts: int = 0
+    last_restart: str = ""
+    dropped: int = 0  # duplicates and reordered frames
+
+    def admit(self, state: io.RobotState) -> bool:
+        """True to deliver `state`; False for a duplicate or reordered frame (counted)."""
+        last = self.latest
+        if last is not None:
+            reason = restart_reason(last, state)
+            if reason:
+                self.restarts += 1
+                self.last_restart = reason
+            elif not codec.serial_ahead(state.sequence, last.sequence):
+                self.dropped += 1
+                return False
+        self.latest = state
+        return True
+
+
+def restart_reason(last: io.RobotState, state: io.RobotState) -> str:
+    """Why `state` shows a firmware restart since `last`, or "" when it does not."""
+    if state.firmware_epoch_id != last.firmware_epoch_id:
+        return f"firmware_epoch_id {last.firmware_epoch_id} -> {state.firmware_epoch_id}"
+    if state.protocol_version != last.protocol_version:
+        return f"protocol_version {last.protocol_version} -> {state.protocol_version}"
+    behind = (last.sequence - state.sequence) & _UINT32
+    if SEQUENCE_RESTART_GAP < behind < 0x80000000:
+        return f"state sequence fell back from {last.sequence} to {state.sequence}"
+    if last.timestamp_us - state.timestamp_us > CLOCK_RESTART_US:
+        back_s = (last.timestamp_us - state.timestamp_us) / 1e6
+        return f"firmware clock went back {back_s:.1f} s"
+    return ""
+
+
+def check_version(state: io.RobotState, allow_skew: bool) -> None:
+    """VersionSkew (exit 3) unless the robot speaks our protocol version or skew is allowed."""
+    if state.protocol_version == robot_io.PROTOCOL_VERSION or allow_skew:
+        return
+    raise VersionSkew(
+        f"the robot reports protocol_version {state.protocol_version}, this asimov speaks "
+        f"{robot_io.PROTOCOL_VERSION}: it can be watched but not commanded "
+        "(--allow-version-skew sends anyway); nothing was sent"
+    )
+
+
+def to_firmware_positions(positions: list[float]) -> list[float]:
+    """Motor-space positions with each ankle's A/B replaced by the pitch/roll the firmware reads.
+
+    JointLimitError when an ankle's pitch or roll is outside its published limit.
+    """
+    out = list(positions)
+    for pair in ANKLE_PAIRS:
+        a_index, b_index = pair
+        pitch, roll = ankle_pitch_roll(out[a_index], out[b_index])
+        for axis, value, limit in (
+            ("pitch", pitch, ANKLE_PITCH_LIMIT),
+            ("roll", roll, ANKLE_ROLL_LIMIT),
+        ):
+            if not limit.contains(value):
+                raise JointLimitError(
+                    f"{ankle_name(pair)} {axis}={value:.3f} rad is outside its limit "
+                    f"{limit.describe()}"
+                )
+        out[a_index], out[b_index] = pitch, roll
+    return out
+
+
+def from_firmware_positions(positions: list[float]) -> list[float]:
+    """The inverse of `to_firmware_positions`: pitch/roll at the ankle entries back to motors."""
+    out = list(positions)
+    for a_index, b_index in ANKLE_PAIRS:
+        out[a_index], out[b_index] = ankle_motors(out[a_index], out[b_index])
+    return out
+
+
+def firmware_body(body: codec.CommandBody) -> robot_io.Body:
+    """What a RobotCommand carries for `body`; CommandError for what this protocol cannot carry."""
+    if isinstance(body, pb.VelocityCommand | pb.ModeCommand):
+        return body
+    if isinstance(body, pb.TrajectoryRequest):
+        if body.WhichOneof("source") != "full":
+            raise codec.CommandError(
+                "the SDK protocol has no stored trajectories: send the targets"
+            )
+        if len(body.full.segments) != 1:
+            raise codec.CommandError("the SDK protocol takes one PD target per message")
+        if body.upper_only:
+            raise codec.CommandError(
+                "the SDK protocol has no upper-body-only trajectories: every joint gets a target"
+            )
+        segment = body.full.segments[0]
+        positions = to_firmware_positions(list(segment.positions))
+        return robot_io.trajectory_target(positions, list(segment.kp), list(segment.kd))
+    raise codec.CommandError(f"not a command body: {type(body).__name__}")
+
+
+def streamed(body: codec.CommandBody) -> bool:
+    """True for what may go on the lossy commands track: non-zero velocities and trajectory targets.
+
+    Mode changes and zero velocities always go reliably: they are how motion ends.
+    """
+    if isinstance(body, pb.TrajectoryRequest):
+        return True
+    if isinstance(body, pb.VelocityCommand):
+        return (body.vx, body.vy, body.vyaw) != (0.0, 0.0, 0.0)
+    return False
