@@ -9,8 +9,10 @@ snapshot has arrived.
 diagnostics: {the EdgeDiagnostics fields, exactly}, link: {measured_s,
 frames, span_s, rate_hz, interval_ms, fw_age_ms, sequence, applied_cmd}};
 with `--watch`, one such object per line (NDJSON), each `link` covering the
-time since the previous one. Exit 3 when no diagnostics arrive within
-`--timeout`; with `--watch`, a later silence that long ends with exit 1.
+time since the previous one; and `protocol: "cloud"`. Exit 3 when no
+diagnostics arrive within `--timeout`; with `--watch`, a later silence that
+long ends with exit 1. A robot on the SDK protocol has no system events: its
+report comes from RobotState and the RPC edge.getSystemInfo (diag_sdk.py).
 """
 
 from __future__ import annotations
@@ -93,11 +95,11 @@ def diag(
             raise UsageError("--count needs --watch")
     options = connection_options(ctx)
     reports = count if watch else 1
-    run_motion(_diag(options, window, timeout, reports, _reporter(as_json)))
+    run_motion(_diag(options, window, timeout, reports, as_json))
 
 
 async def _diag(
-    options: ConnectionOptions, window: float, timeout: float, reports: int | None, report: Report
+    options: ConnectionOptions, window: float, timeout: float, reports: int | None, as_json: bool
 ) -> None:
     """Print `reports` reports (None: until Ctrl-C), the first after `window` seconds."""
     import asyncio
@@ -109,6 +111,14 @@ async def _diag(
     from asimov_cli.session.errors import LinkError, NotReached
 
     async with open_session(options) as session:
+        from asimov_cli.wire.protocols import WireProtocol
+
+        if session.protocol is WireProtocol.SDK:
+            from asimov_cli.commands.diag_sdk import run_sdk
+
+            await run_sdk(session, window, timeout, reports, as_json, _measure, _link)
+            return
+        report = _reporter(as_json)
         loop = asyncio.get_running_loop()
         holder = [LinkStats()]
         measuring = asyncio.create_task(_measure(session, holder))
@@ -222,6 +232,7 @@ def _reporter(as_json: bool) -> Report:
         def write(event: EventFrame, link: dict[str, object]) -> None:
             message = event.message
             data = {
+                "protocol": "cloud",
                 "received_us": event.received_us,
                 "sequence": message.sequence,
                 "timestamp_us": message.timestamp_us,

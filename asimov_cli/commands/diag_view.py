@@ -6,7 +6,7 @@ Rich `Text` only (never markup strings); robot strings go through
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from rich.console import Group
 from rich.table import Table
@@ -15,6 +15,7 @@ from rich.text import Text
 from asimov_cli.commands.alerts_view import clock, safe
 from asimov_cli.model.state import EventFrame
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io_pb2 as io
 
 
 class _Pairs:
@@ -64,7 +65,7 @@ def diagnostics_tables(event: EventFrame) -> Group:
     return Group(title, *fields.lines(), Text(""), can_table(list(diag.can_health)))
 
 
-def can_table(buses: list[pb.CanBusHealth]) -> Table | Text:
+def can_table(buses: Sequence[pb.CanBusHealth | io.CanMetrics]) -> Table | Text:
     """One row per CAN bus: frames sent and received, errors, bus-offs."""
     if not buses:
         return Text("CAN: no buses reported", style="yellow")

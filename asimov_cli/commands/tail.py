@@ -1,8 +1,12 @@
 """`asimov tail telemetry|events`: follow the robot's streams, for people or for jq.
 
-Human view: one compact line per frame or event on stdout. `--json`: one JSON
-object per line (NDJSON, flushed per line), the wire's field names and enum
-names, plus `received_us` (when this machine received it, µs since the epoch).
+Human view: one compact line per frame or event on stdout, after a note on
+stderr naming the robot's protocol. `--json`: one JSON object per line
+(NDJSON, flushed per line), the wire's field names and enum names, plus
+`protocol` (cloud or sdk) and `received_us` (when this machine received it,
+µs since the epoch). A cloud robot's frames are EdgeTelemetry; an SDK robot's
+are RobotState, with that message's names (base_quat, battery, ...). An SDK
+robot has no system events: `tail events` says so and ends (exit 3).
 """
 
 from __future__ import annotations
@@ -29,28 +33,33 @@ from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
     from asimov_cli.model.state import EventFrame, TelemetryFrame
+    from asimov_cli.session.session import RobotSession
 
 # The session, the views and protobuf load inside the commands: `asimov --help` needs none.
 
 T = TypeVar("T")
 
 RECEIVED_US = "received_us"
+PROTOCOL = "protocol"
 
 
 @functools.cache
 def telemetry_fields() -> tuple[str, ...]:
-    """EdgeTelemetry's field names in wire order, then received_us."""
+    """EdgeTelemetry's field names in wire order, RobotState's others, protocol, received_us."""
     from asimov_cli.wire import edge_cloud_pb2 as pb
+    from asimov_cli.wire import robot_io_pb2 as io
 
-    return (*(f.name for f in pb.EdgeTelemetry.DESCRIPTOR.fields), RECEIVED_US)
+    cloud = [f.name for f in pb.EdgeTelemetry.DESCRIPTOR.fields]
+    sdk = [f.name for f in io.RobotState.DESCRIPTOR.fields if f.name not in cloud]
+    return (*cloud, *sdk, PROTOCOL, RECEIVED_US)
 
 
 @functools.cache
 def event_fields() -> tuple[str, ...]:
-    """EdgeEvent's field names in wire order, then received_us."""
+    """EdgeEvent's field names in wire order, then protocol (always cloud) and received_us."""
     from asimov_cli.wire import edge_cloud_pb2 as pb
 
-    return (*(f.name for f in pb.EdgeEvent.DESCRIPTOR.fields), RECEIVED_US)
+    return (*(f.name for f in pb.EdgeEvent.DESCRIPTOR.fields), PROTOCOL, RECEIVED_US)
 
 
 class EventKind(StrEnum):
@@ -79,13 +88,13 @@ def _field_option(message: str, names: Callable[[], Sequence[str]], example: str
         "-f",
         metavar="NAME",
         help=f"Keep only this {message} field (repeatable), e.g. {example}; "
-        "received_us is always kept.",
+        "protocol and received_us are always kept.",
         autocompletion=StaticValues(names).complete,
     )
 
 
 TelemetryField = Annotated[
-    list[str] | None, _field_option("EdgeTelemetry", telemetry_fields, "joint_temp")
+    list[str] | None, _field_option("telemetry", telemetry_fields, "joint_temp")
 ]
 EventField = Annotated[list[str] | None, _field_option("EdgeEvent", event_fields, "diagnostics")]
 
@@ -132,7 +141,7 @@ def telemetry(
 
     options = connection_options(ctx)
     emit = _emitter(lambda: _telemetry_dict(fields), TelemetryView().line, as_json, bool(fields))
-    run_motion(_follow_telemetry(options, emit, limit, timeout, gap_timeout))
+    run_motion(_follow_telemetry(options, emit, limit, timeout, gap_timeout, as_json))
 
 
 def events(
@@ -173,13 +182,16 @@ def _limit(count: int | None, once: bool) -> int | None:
 
 
 def _fields(names: Sequence[str] | None, valid: Sequence[str], what: str) -> tuple[str, ...]:
-    """The requested fields in wire order, received_us last; () means all."""
+    """The requested fields in wire order, received_us last; () means all.
+
+    A field the robot's protocol does not have (imu_quat of a RobotState) is left out.
+    """
     if not names:
         return ()
     for name in names:
         if name not in valid:
             raise UsageError(f"unknown {what} field {name!r}; valid fields: {', '.join(valid)}")
-    return tuple(name for name in valid if name in names or name == RECEIVED_US)
+    return tuple(name for name in valid if name in names or name in (PROTOCOL, RECEIVED_US))
 
 
 # ---------------------------------------------------------------- streams
@@ -191,12 +203,15 @@ async def _follow_telemetry(
     limit: int | None,
     timeout: float,
     gap_timeout: float,
+    as_json: bool,
 ) -> None:
     from asimov_cli.commands.connection import open_session
     from asimov_cli.commands.follow import Gaps, Undecodable, follow
 
     async with open_session(options) as session:
         stream = session.telemetry()
+        if not as_json:
+            note_protocol(session)
         gaps = Gaps(session.lost_after, gap_timeout)
         notice = Undecodable(session.telemetry_stats, "telemetry")
         ended = lambda: session.source_ended  # noqa: E731
@@ -217,9 +232,32 @@ async def _follow_events(
         return kinds is None or event.kind in kinds
 
     async with open_session(options) as session:
+        refuse_sdk_events(session)
         notice = Undecodable(session.event_stats, "event")
         ended = lambda: session.source_ended  # noqa: E731
         await follow(session.events(), emit, limit, timeout, None, "events", notice, keep, ended)
+
+
+def refuse_sdk_events(session: RobotSession) -> None:
+    """NotReached (exit 3): a robot on the SDK protocol has no system events to follow."""
+    from asimov_cli.session.errors import NotReached
+    from asimov_cli.wire.protocols import WireProtocol
+
+    if session.protocol is WireProtocol.SDK:
+        raise NotReached(
+            f"{session.transport.description} speaks the sdk protocol, which has no system "
+            "events; its diagnostics come in each RobotState: see `asimov diag` or "
+            "`asimov tail telemetry --json`"
+        )
+
+
+def note_protocol(session: RobotSession) -> None:
+    """One dim line on stderr: which robot, and which protocol it speaks."""
+    from asimov_cli.commands.output import stderr_console
+    from asimov_cli.model.text import escape_control
+
+    where = escape_control(session.transport.description)
+    stderr_console().print(Text(f"{where}: {session.protocol} protocol", style="dim"))
 
 
 # ----------------------------------------------------------------- output
@@ -229,9 +267,14 @@ def _telemetry_dict(fields: tuple[str, ...]) -> Callable[[TelemetryFrame], dict[
     from asimov_cli.wire import jsonify
 
     def convert(frame: TelemetryFrame) -> dict[str, object]:
-        data = jsonify.telemetry_dict(frame.message)
+        state = frame.state
+        if state is None:
+            data = jsonify.telemetry_dict(frame.message)
+        else:
+            data = jsonify.message_dict(state)
+        data[PROTOCOL] = str(frame.protocol)
         data[RECEIVED_US] = frame.received_us
-        return {name: data[name] for name in fields} if fields else data
+        return {name: data[name] for name in fields if name in data} if fields else data
 
     return convert
 
@@ -241,6 +284,7 @@ def _event_dict(fields: tuple[str, ...]) -> Callable[[EventFrame], dict[str, obj
 
     def convert(event: EventFrame) -> dict[str, object]:
         data = jsonify.event_dict(event.message)
+        data[PROTOCOL] = "cloud"  # only the cloud protocol has system events
         data[RECEIVED_US] = event.received_us
         return {name: data[name] for name in fields} if fields else data
 

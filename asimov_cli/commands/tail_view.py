@@ -24,7 +24,12 @@ from asimov_cli.model.state import EventFrame, TelemetryFrame
 from asimov_cli.model.text import escape_control
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
-_MODE_STYLE = {RobotMode.DAMP: "yellow", RobotMode.STAND: "cyan", RobotMode.MOVE: "green"}
+_MODE_STYLE = {
+    RobotMode.DAMP: "yellow",
+    RobotMode.STAND: "cyan",
+    RobotMode.MOVE: "green",
+    RobotMode.FAULT_DAMP: "bold red",
+}
 SEVERITY_STYLE = {Severity.CRITICAL: "bold red", Severity.WARNING: "yellow", Severity.INFO: "blue"}
 """The style of each alert severity class, in every human view."""
 
@@ -41,7 +46,12 @@ class TelemetryView:
         text = Text(f"#{message.sequence:<6} ")
         mode = frame.mode
         text.append(f"{mode:<5}", style=_MODE_STYLE.get(mode, "bold red"))
-        text.append(f"  fw_age {message.fw_age_ms}ms")
+        state = frame.state
+        if state is None:
+            text.append(f"  fw_age {message.fw_age_ms}ms")
+        elif state.HasField("battery"):  # the SDK protocol: no firmware age, a battery instead
+            battery = state.battery
+            text.append(f"  batt {battery.soc_percent:.0f}% {battery.voltage_v:.1f}V")
         previous, self._previous = self._previous, frame
         if previous is not None:
             gap_ms = (frame.received_us - previous.received_us) / 1000

@@ -353,6 +353,32 @@ class RobotSession:
         self._raise_if_lost()
         return await self.transport.send_notice(STOP_TOPIC, stop_notice(sequence, self._clock_us()))
 
+    async def system_info(self) -> dict[str, str] | None:
+        """The robot's model and OS version from its `edge.getSystemInfo` RPC (SDK protocol).
+
+        None when the link has no such RPC (a cloud robot, a recording). Raises
+        LinkError when the call fails or the answer is not a JSON object; the
+        values (untrusted) are kept as text, unknown keys too.
+        """
+        import json
+
+        self._raise_if_lost()
+        answer = await self.transport.system_info()
+        if answer is None:
+            return None
+        try:
+            data = json.loads(answer)
+        except ValueError:
+            data = None
+        if not isinstance(data, dict):
+            raise LinkError(
+                f"edge.getSystemInfo answered {len(answer)} bytes that are not a JSON object"
+            )
+        return {
+            str(key): value if isinstance(value, str) else json.dumps(value)
+            for key, value in data.items()
+        }
+
     # -------------------------------------------------------------- streams
     async def _stream(self, fanout: _Fanout[T]) -> AsyncIterator[T]:
         self._raise_if_lost()

@@ -82,7 +82,8 @@ def test_json_is_one_object_with_the_exact_diagnostics_and_the_link(run: Run) ->
     result = run(*QUICK, "--sim-set", "drop_fraction=0.3", "diag", "--window", "0.5", "--json")
     assert result.exit_code == 0, result.stderr
     (report,) = ndjson(result.stdout)
-    assert list(report) == ["received_us", "sequence", "timestamp_us", "diagnostics", "link"]
+    keys = ["protocol", "received_us", "sequence", "timestamp_us", "diagnostics", "link"]
+    assert list(report) == keys and report["protocol"] == "cloud"
     diagnostics = report["diagnostics"]
     assert isinstance(diagnostics, dict) and list(diagnostics) == DIAGNOSTICS_FIELDS
     assert len(diagnostics["can_health"]) == 4 and diagnostics["provisioned"] is True

@@ -18,7 +18,8 @@ def test_json_count_prints_that_many_complete_frames(run: Run) -> None:
     frames = ndjson(result.stdout)
     assert len(frames) == 20
     for frame in frames:
-        assert set(frame) == TELEMETRY_FIELDS | {"received_us"}
+        assert set(frame) == TELEMETRY_FIELDS | {"protocol", "received_us"}
+        assert frame["protocol"] == "cloud"
         assert frame["fw_mode"] == "FW_MODE_STAND"
         assert isinstance(frame["joint_pos"], list) and len(frame["joint_pos"]) == 25
         assert (
@@ -37,7 +38,9 @@ def test_field_keeps_only_those_fields_plus_received_us(run: Run) -> None:
     frames = ndjson(result.stdout)
     assert len(frames) == 3
     # Wire order, whatever the order asked for; received_us last.
-    assert [list(frame) for frame in frames] == [["sequence", "joint_temp", "received_us"]] * 3
+    assert [list(frame) for frame in frames] == [
+        ["sequence", "joint_temp", "protocol", "received_us"]
+    ] * 3
 
 
 def test_unknown_field_is_one_line_before_connecting(run: Run) -> None:
@@ -73,7 +76,7 @@ def test_once_and_count_together_are_refused(run: Run) -> None:
 def test_human_selected_fields_print_as_pairs(run: Run) -> None:
     result = run(*FAST, "tail", "telemetry", "--once", "-f", "fw_mode")
     assert result.exit_code == 0, result.stderr
-    assert result.stdout.startswith('fw_mode="FW_MODE_STAND"  received_us=')
+    assert result.stdout.startswith('fw_mode="FW_MODE_STAND"  protocol="cloud"  received_us=')
 
 
 def test_colour_follows_force_color_and_no_color(run: Run) -> None:
@@ -88,7 +91,9 @@ def test_no_first_frame_is_not_reached(run: Run) -> None:
         *FAST, "--sim-set", "stop_telemetry_after_s=0", "tail", "telemetry", "--timeout", "0.5"
     )
     assert result.exit_code == 3
-    assert result.stderr == "asimov: error: no telemetry within 0.5 s\n"
+    assert result.stderr == (
+        "the built-in simulated robot: cloud protocol\nasimov: error: no telemetry within 0.5 s\n"
+    )
 
 
 def test_telemetry_stopping_mid_stream_warns_then_gives_up(run: Run) -> None:
@@ -127,7 +132,7 @@ def test_events_json_and_kind_filter(run: Run) -> None:
     events = ndjson(result.stdout)
     assert len(events) == 2
     for event in events:
-        assert set(event) == EVENT_FIELDS | {"received_us"}
+        assert set(event) == EVENT_FIELDS | {"protocol", "received_us"}
         assert event["diagnostics"] is None and event["controller"] is None
         error = event["error"]
         assert (
@@ -155,7 +160,7 @@ def test_events_field_filter(run: Run) -> None:
     )
     assert result.exit_code == 0, result.stderr
     (event,) = ndjson(result.stdout)
-    assert list(event) == ["diagnostics", "received_us"]
+    assert list(event) == ["diagnostics", "protocol", "received_us"]
     assert isinstance(event["diagnostics"], dict) and "onnx_avg_ms" in event["diagnostics"]
 
 
