@@ -170,16 +170,16 @@ def _print_snapshot(frame: TelemetryFrame, as_json: bool) -> bool:
     faults = describe_error_flags(message.error_flags)
     critical = any_critical(active)
     if as_json:
-        from asimov_cli.wire import edge_cloud_pb2 as pb
         from asimov_cli.wire.jsonify import dumps_line
 
         write_line(
             dumps_line(
                 {
+                    "protocol": str(frame.protocol),
                     "received_us": frame.received_us,
                     "sequence": message.sequence,
                     "fw_timestamp_us": message.fw_timestamp_us,
-                    "fw_mode": _enum_name(pb.FirmwareMode, message.fw_mode),
+                    "fw_mode": _mode_name(frame),
                     "critical": critical,
                     "alerts": [alert.to_dict() for alert in active],
                     "error_flags": _faults_dict(faults),
@@ -193,6 +193,16 @@ def _print_snapshot(frame: TelemetryFrame, as_json: bool) -> bool:
         with user_errors():
             console.print(snapshot(frame, active, faults))
     return critical
+
+
+def _mode_name(frame: TelemetryFrame) -> str | int:
+    """The mode by its wire name: FirmwareMode's, or for an SDK robot ControlMode's."""
+    from asimov_cli.wire import edge_cloud_pb2 as pb
+    from asimov_cli.wire import robot_io_pb2 as io
+
+    if frame.state is not None:
+        return _enum_name(io.ControlMode, frame.state.current_mode)
+    return _enum_name(pb.FirmwareMode, frame.message.fw_mode)
 
 
 def _faults_dict(faults: FaultSummary) -> dict[str, object]:
@@ -263,6 +273,7 @@ def _change_emitter(as_json: bool) -> Callable[[AlertChange, TelemetryFrame], No
                 dumps_line(
                     {
                         "change": change.kind,
+                        "protocol": str(frame.protocol),
                         "received_us": frame.received_us,
                         "sequence": frame.sequence,
                         "fw_timestamp_us": frame.message.fw_timestamp_us,

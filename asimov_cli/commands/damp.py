@@ -82,19 +82,23 @@ async def _damp(
             if not await confirm(f"{risk[0].upper()}{risk[1:]}. Send DAMP? [y/N] "):
                 raise Cancelled("DAMP not sent")
         sent = await robot.send(codec.mode("DAMP"))
+        protocol = str(robot.protocol)
         reached = None if no_wait else await robot.wait_for_mode(RobotMode.DAMP, timeout)
     result = {
         "sent": "MODE_DAMP",
         "sequence": sent.sequence,
         "mode_before": str(before.mode),
         "mode": str(reached.mode) if reached is not None else None,
+        "protocol": protocol,
     }
     if as_json:
         write_line(json.dumps(result, separators=(",", ":")))
     elif reached is None:
-        write_line(f"DAMP sent (seq {sent.sequence}); not waiting")
+        write_line(f"DAMP sent (seq {sent.sequence}); not waiting; {protocol} protocol")
     else:
-        write_line(f"robot is in DAMP (was {before.mode}; seq {sent.sequence})")
+        write_line(
+            f"robot is in DAMP (was {before.mode}; seq {sent.sequence}); {protocol} protocol"
+        )
 
 
 async def confirm(question: str) -> bool:

@@ -64,6 +64,7 @@ def summary_record(result: MotionResult, exit_code: int) -> dict[str, object]:
             "final_confirmed": result.final_confirmed,
             "final_sends": result.final_sends,
             "final_skipped": result.final_skipped,
+            "protocol": result.protocol,
             "exit_code": exit_code,
         }
     }
@@ -167,4 +168,10 @@ def walk_summary(velocity: pb.VelocityCommand, result: MotionResult) -> str:
     return (
         f"walk: {result.reason} after {result.elapsed_s:.1f} s at {speed} "
         f"({result.commands} commands); {final_words(result, 'zero velocity')}"
+        f"{protocol_words(result)}"
     )
+
+
+def protocol_words(result: MotionResult) -> str:
+    """`; sdk protocol` (or cloud) for a closing line, once the session knew it."""
+    return f"; {result.protocol} protocol" if result.protocol else ""

@@ -202,7 +202,12 @@ async def _play_stored(
         check_start(frame.mode, from_damp=False)
         sent = await robot.send(body)
     if as_json:
-        result = {"sent": "trajectory", "id": stored_id, "sequence": sent.sequence}
+        result = {
+            "sent": "trajectory",
+            "id": stored_id,
+            "sequence": sent.sequence,
+            "protocol": "cloud",
+        }
         write_line(json.dumps(result, separators=(",", ":")))
     else:
         write_line(f"stored trajectory {stored_id!r} requested (seq {sent.sequence})")

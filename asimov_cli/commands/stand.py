@@ -59,6 +59,7 @@ async def _stand(conn: ConnectionOptions, timeout: float, no_wait: bool, as_json
         # --timeout is only for the STAND confirmation.
         before = await robot.wait_for_telemetry(conn.discovery_timeout)
         sent = await robot.send(codec.mode("STAND"))
+        protocol = str(robot.protocol)
         reached = None if no_wait else await robot.wait_for_mode(RobotMode.STAND, timeout)
         if reached is not None:
             settled = await wait_until_settled(robot)
@@ -69,14 +70,15 @@ async def _stand(conn: ConnectionOptions, timeout: float, no_wait: bool, as_json
         "mode": str(reached.mode) if reached is not None else None,
         "settled_after_s": round(settled.after_s, 2) if settled is not None else None,
         "joints_still": settled.joints_still if settled is not None else None,
+        "protocol": protocol,
     }
     if as_json:
         write_line(json.dumps(result, separators=(",", ":")))
     elif reached is None or settled is None:
-        write_line(f"STAND sent (seq {sent.sequence}); not waiting")
+        write_line(f"STAND sent (seq {sent.sequence}); not waiting; {protocol} protocol")
     else:
         how = "joints still" if settled.joints_still else "stand ramp time over"
         write_line(
             f"robot is in STAND (was {before.mode}; seq {sent.sequence}); "
-            f"settled after {settled.after_s:.1f} s ({how})"
+            f"settled after {settled.after_s:.1f} s ({how}); {protocol} protocol"
         )

@@ -117,7 +117,10 @@ async def measure(
         end = end_us if recorded else now_us()
         undecodable = session.telemetry_stats.bad - bad_before
         source = "recording" if recorded else "live"
-        return window.summary(end, source=source, undecodable=undecodable)
+        return {
+            **window.summary(end, source=source, undecodable=undecodable),
+            "protocol": str(session.protocol),
+        }
 
     def note_interruptions() -> None:
         nonlocal seen

@@ -77,8 +77,9 @@ class StatsView:
 def stats_block(summary: Mapping[str, object]) -> Group:
     """The summary as aligned label/value lines under a title."""
     title = Text("Telemetry link", style="bold")
+    protocol = f"{summary['protocol']} protocol, " if "protocol" in summary else ""
     title.append(
-        f"  ({summary['source']}, {_float(summary['window_s']):.1f} s window, "
+        f"  ({summary['source']}, {protocol}{_float(summary['window_s']):.1f} s window, "
         f"{summary['frames']} frames)"
     )
     rows: list[tuple[str, Text]] = [

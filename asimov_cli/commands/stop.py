@@ -57,10 +57,19 @@ async def _stop(conn: ConnectionOptions, as_json: bool) -> None:
         await asyncio.sleep(SECOND_ZERO_AFTER_S)
         second = await robot.send(codec.zero_velocity())
         where = robot.transport.description
+        protocol = str(robot.protocol)
     sequences = [first.sequence, second.sequence]
     if as_json:
-        result = {"sent": "zero_velocity", "sequences": sequences, "notice_sent": told}
+        result = {
+            "sent": "zero_velocity",
+            "sequences": sequences,
+            "notice_sent": told,
+            "protocol": protocol,
+        }
         write_line(json.dumps(result, separators=(",", ":")))
         return
     notice = "stop notice sent to the room" if told else "no other clients to tell"
-    write_line(f"zero velocity sent to {where} (seq {sequences[0]}, {sequences[1]}); {notice}")
+    write_line(
+        f"zero velocity sent to {where} (seq {sequences[0]}, {sequences[1]}); {notice}; "
+        f"{protocol} protocol"
+    )

@@ -8,7 +8,7 @@ from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
-from asimov_cli.commands.motion_output import final_words
+from asimov_cli.commands.motion_output import final_words, protocol_words
 from asimov_cli.commands.output import stderr_console, stdout_console
 from asimov_cli.model.text import escape_control
 
@@ -95,5 +95,6 @@ def play_summary(plan: TrajectoryPlan | None, result: MotionResult) -> None:
     line = (
         f"play-trajectory: {result.reason} after {result.elapsed_s:.1f} s "
         f"({result.commands}{total} segments sent); {final_words(result, 'STAND')}"
+        f"{protocol_words(result)}"
     )
     stderr_console().print(Text(escape_control(line)))  # the reason can name a room identity

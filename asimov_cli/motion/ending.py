@@ -57,6 +57,7 @@ class MotionResult:
     final_confirmed: bool | None = None
     final_sends: int = 0  # more than 1: sent again because the robot had not applied it
     final_skipped: str | None = None  # why no final command was sent, when one was not
+    protocol: str | None = None  # the robot's (cloud or sdk), once the session is open
 
 
 class SendLog:

@@ -79,6 +79,12 @@ async def plan_from_robot(
 ) -> TrajectoryPlan:
     """Wait for fresh telemetry, check the mode, and plan from the measured pose."""
     frame = await session.wait_for_telemetry(wait_s)
+    if frame.state is not None and frame.mode.limp:
+        # The SDK protocol's firmware drops trajectory targets that arrive in DAMP.
+        raise NotReached(
+            f"the robot is in {frame.mode} and speaks the sdk protocol, which drops trajectory "
+            "targets in DAMP (--from-damp cannot help): run `asimov stand` first; nothing was sent"
+        )
     check_start(frame.mode, options.from_damp)
     pose = list(frame.message.joint_pos)
     if len(pose) != JOINT_COUNT:
@@ -106,6 +112,7 @@ async def play(
     result: MotionResult,
 ) -> None:
     """Stream `plan` to the robot, then STAND; STAND at once on every other way out."""
+    result.protocol = str(session.protocol)
     guard = MotionGuard(session)
     period = plan.segment_duration_s
     count = plan.segment_count

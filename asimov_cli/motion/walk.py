@@ -111,6 +111,7 @@ async def walk(
     result: MotionResult,
 ) -> None:
     """Walk at `velocity` for `duration_s` (None: until cancelled), then send a zero."""
+    result.protocol = str(session.protocol)
     frame = await session.wait_for_telemetry(wait_s)
     refuse_damp(frame.mode, "any velocity")
     guard = MotionGuard(session)

@@ -82,6 +82,7 @@ def test_json_snapshot_is_one_object(run: Run) -> None:
     assert result.exit_code == 5, result.stderr
     (snapshot,) = ndjson(result.stdout)
     assert list(snapshot) == [
+        "protocol",
         "received_us",
         "sequence",
         "fw_timestamp_us",
@@ -147,6 +148,7 @@ def test_watch_json_is_one_object_per_change(run: Run) -> None:
     for change in changes:
         assert list(change) == [
             "change",
+            "protocol",
             "received_us",
             "sequence",
             "fw_timestamp_us",

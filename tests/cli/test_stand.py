@@ -16,7 +16,7 @@ def test_stand_from_damp_waits_for_stand_and_the_ramp(run: Run, sim_robots: list
     assert result.exit_code == 0, result.stderr
     assert re.fullmatch(
         r"robot is in STAND \(was DAMP; seq \d+\); settled after \d+\.\d s \((joints still|"
-        r"stand ramp time over)\)\n",
+        r"stand ramp time over)\); cloud protocol\n",
         result.stdout,
     )
     (robot,) = sim_robots
@@ -48,7 +48,7 @@ def test_stand_when_already_standing_returns_once_the_joints_are_still(run: Run)
 def test_stand_no_wait_sends_and_returns(run: Run, sim_robots: list[SimRobot]) -> None:
     result = run("--sim", "--sim-set", "start_mode=DAMP", "stand", "--no-wait")
     assert result.exit_code == 0, result.stderr
-    assert re.fullmatch(r"STAND sent \(seq \d+\); not waiting\n", result.stdout)
+    assert re.fullmatch(r"STAND sent \(seq \d+\); not waiting; cloud protocol\n", result.stdout)
     assert len(sim_robots[0].commands) == 1
 
 

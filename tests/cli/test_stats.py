@@ -33,6 +33,7 @@ KEYS = {
     "health",
     "health_dropped",
     "undecodable",
+    "protocol",
 }
 
 
@@ -101,7 +102,9 @@ def test_the_human_view_is_one_block(run: Run) -> None:
     result = run(*FAST, "stats", "-d", "1")
     assert result.exit_code == 0, result.stderr
     lines = result.stdout.splitlines()
-    assert re.fullmatch(r"Telemetry link  \(live, 1\.\d s window, \d+ frames\)", lines[0])
+    assert re.fullmatch(
+        r"Telemetry link  \(live, cloud protocol, 1\.\d s window, \d+ frames\)", lines[0]
+    )
     labels = [line.split("  ")[0].strip() for line in lines[1:]]
     assert labels == [
         "rate",
@@ -201,5 +204,5 @@ def test_on_a_terminal_the_block_is_redrawn_during_the_window() -> None:
     assert text.count("Telemetry link") >= 3
     assert "\x1b[1A" in text
     last = text[text.rindex("Telemetry link") :]
-    assert re.search(r"\(live, 2\.\d s window, \d+ frames\)", last)
+    assert re.search(r"\(live, cloud protocol, 2\.\d s window, \d+ frames\)", last)
     assert json.dumps(last)  # printable

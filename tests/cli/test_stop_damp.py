@@ -32,7 +32,7 @@ def test_stop_human_output_says_what_it_did(run: Run) -> None:
     result = run(*FAST, "stop")
     assert result.exit_code == 0, result.stderr
     assert result.stdout.startswith("zero velocity sent to the built-in simulated robot (seq ")
-    assert result.stdout.endswith("; no other clients to tell\n")
+    assert result.stdout.endswith("; no other clients to tell; cloud protocol\n")
 
 
 def test_damp_without_a_terminal_or_yes_is_refused_and_sends_nothing(
