@@ -83,7 +83,8 @@ async def _dashboard(
     conn: ConnectionOptions, soft: SoftLimits, thresholds: TempThresholds, view_only: bool
 ) -> int:
     async with open_session(conn) as robot:
-        app = build_app(robot, soft, thresholds, view_only, robot_name=conn.target)
+        name = f"{conn.target} · {robot.protocol} protocol"
+        app = build_app(robot, soft, thresholds, view_only, robot_name=name)
         await run_app(app)
     if app.exit_error is not None:
         raise app.exit_error  # shown as one line now that the terminal is restored

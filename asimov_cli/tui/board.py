@@ -282,8 +282,13 @@ class Board:
 
     @property
     def fw_age_ms(self) -> int | None:
-        """How old the firmware data of the latest frame was when the edge sent it."""
-        return None if self.latest is None else self.latest.message.fw_age_ms
+        """How old the firmware data of the latest frame was when the edge sent it.
+
+        None before a frame, and for the SDK protocol, whose RobotState has no such field.
+        """
+        if self.latest is None or self.latest.state is not None:
+            return None
+        return self.latest.message.fw_age_ms
 
     @property
     def applied_cmd(self) -> AppliedTiming | None:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable
+from collections.abc import Hashable, Sequence
 
 from rich.text import Text
 
@@ -17,6 +17,8 @@ from asimov_cli.tui.widgets.panel import (
     number,
     safe,
 )
+from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io_pb2 as io
 
 MAX_BUSES_SHOWN = 8
 """CAN buses listed at most; a robot reporting more gets a `… n more` line."""
@@ -32,6 +34,23 @@ def _label(out: Text, name: str) -> None:
     out.append(f"\n{name:<{_LABEL_WIDTH}}", style=LABEL_STYLE)
 
 
+def _buses(buses: Sequence[pb.CanBusHealth | io.CanMetrics], out: Text) -> None:
+    """The CAN table: one row per bus (the first MAX_BUSES_SHOWN)."""
+    if not buses:
+        _label(out, "can")
+        out.append("no buses reported", style="yellow")
+        return
+    out.append("\n" + _BUS_HEADER, style=LABEL_STYLE)
+    for index, bus in enumerate(buses[:MAX_BUSES_SHOWN]):
+        out.append(f"\n{'':<{_LABEL_WIDTH}}{index:>3} ")
+        out.append(f"{count(bus.frames_sent):>7} {count(bus.frames_received):>7} ")
+        out.append(f"{count(bus.errors):>6}", style="yellow" if bus.errors else "")
+        out.append(" ")
+        out.append(f"{count(bus.bus_offs):>6}", style="bold red" if bus.bus_offs else "")
+    if len(buses) > MAX_BUSES_SHOWN:
+        out.append(f"\n{'':<{_LABEL_WIDTH}}… {len(buses) - MAX_BUSES_SHOWN} more buses")
+
+
 class DiagnosticsPanel(BoardPanel):
     """ONNX avg/max/count, CAN sent/received/errors/bus-offs, edge flags, controller, last error."""
 
@@ -45,15 +64,22 @@ class DiagnosticsPanel(BoardPanel):
 
     def _view_key(self, board: Board, now_mono: float) -> Hashable:
         note, error = board.diagnostics, board.last_error
+        latest = board.latest
+        # The SDK protocol's diagnostics come in every RobotState: redrawn once a second.
+        state = None if latest is None or latest.state is None else latest.state.sequence
         return (
             None if note is None else _ago(now_mono - note.at_mono),
             None if error is None else _ago(now_mono - error.at_mono),
+            state,
         )
 
     def _build(self, board: Board, now_mono: float) -> Text:
         out = Text()
         note = board.diagnostics
-        if note is None:
+        latest = board.latest
+        if latest is not None and latest.state is not None:
+            self._state(latest.state, out)
+        elif note is None:
             out.append("waiting for diagnostics", style=MUTED_STYLE)
         else:
             self._diagnostics(note, now_mono, out)
@@ -71,20 +97,7 @@ class DiagnosticsPanel(BoardPanel):
         out.append_text(number(diag.onnx_max_ms, 8, 2, pad=False))
         out.append(f" ms n {count(diag.onnx_count)}")
         out.append(f" {_ago(now_mono - note.at_mono)} ago", style=MUTED_STYLE)
-        buses = list(diag.can_health)
-        if not buses:
-            _label(out, "can")
-            out.append("no buses reported", style="yellow")
-        else:
-            out.append("\n" + _BUS_HEADER, style=LABEL_STYLE)
-            for index, bus in enumerate(buses[:MAX_BUSES_SHOWN]):
-                out.append(f"\n{'':<{_LABEL_WIDTH}}{index:>3} ")
-                out.append(f"{count(bus.frames_sent):>7} {count(bus.frames_received):>7} ")
-                out.append(f"{count(bus.errors):>6}", style="yellow" if bus.errors else "")
-                out.append(" ")
-                out.append(f"{count(bus.bus_offs):>6}", style="bold red" if bus.bus_offs else "")
-            if len(buses) > MAX_BUSES_SHOWN:
-                out.append(f"\n{'':<{_LABEL_WIDTH}}… {len(buses) - MAX_BUSES_SHOWN} more buses")
+        _buses(list(diag.can_health), out)
         _label(out, "flags")
         for index, (name, on, matters) in enumerate(
             (
@@ -106,6 +119,43 @@ class DiagnosticsPanel(BoardPanel):
             out.append_text(safe(diag.controller))
         else:
             out.append("none", style=MUTED_STYLE)
+
+    @staticmethod
+    def _state(state: io.RobotState, out: Text) -> None:
+        """An SDK robot's diagnostics, from its latest RobotState (it sends no events)."""
+        out.append(f"{'onnx':<{_LABEL_WIDTH}}", style=LABEL_STYLE)
+        onnx = state.onnx_metrics
+        out.append("avg ")
+        out.append_text(number(onnx.avg_inference_ms, 8, 2, pad=False))
+        out.append(" max ")
+        out.append_text(number(onnx.max_inference_ms, 8, 2, pad=False))
+        out.append(f" ms n {count(onnx.inference_count)}")
+        timing = state.policy_timing
+        _label(out, "loop")
+        out.append(
+            f"avg {count(timing.avg_cycle_us)} max {count(timing.max_cycle_us)} "
+            f"jitter {timing.jitter_us} µs"
+        )
+        _buses(list(state.can_health), out)
+        _label(out, "batt")
+        if state.HasField("battery"):
+            battery = state.battery
+            out.append_text(number(battery.soc_percent, 5, 0, pad=False))
+            out.append("% ")
+            out.append_text(number(battery.voltage_v, 6, 1, pad=False))
+            out.append(" V ")
+            out.append_text(number(battery.current_a, 6, 1, pad=False))
+            out.append(" A cell ")
+            out.append_text(number(battery.max_cell_temp_c, 5, 0, pad=False))
+            out.append(" °C")
+            if battery.protection_flags:
+                out.append(f" protect {battery.protection_flags:#x}", style="bold red")
+        else:
+            out.append("not reported", style=MUTED_STYLE)
+        _label(out, "proto")
+        style = "" if state.protocol_version == 1 else "bold red"
+        out.append(f"sdk v{state.protocol_version}", style=style)
+        out.append(f" epoch {state.firmware_epoch_id}", style=MUTED_STYLE)
 
     @staticmethod
     def _error(error: ErrorNote, now_mono: float, out: Text) -> None:

@@ -77,7 +77,12 @@ class LinkPanel(BoardPanel):
             _count(out, "restarts", link.restarts, "bold yellow")
         _label(out, "fw_age")
         fw_age = board.fw_age_ms
-        out.append(f"{fw_age} ms" if fw_age is not None else "?")
+        if fw_age is not None:
+            out.append(f"{fw_age} ms")
+        elif board.latest is not None and board.latest.state is not None:
+            out.append("n/a (sdk protocol)", style=MUTED_STYLE)
+        else:
+            out.append("?")
         _label(out, "applied")
         applied = board.applied_cmd
         if applied is None:

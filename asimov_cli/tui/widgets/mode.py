@@ -14,9 +14,11 @@ MODE_STYLE: dict[RobotMode, str] = {
     RobotMode.MOVE: "bold green",
     RobotMode.STAND: "bold cyan",
     RobotMode.DAMP: "bold yellow",
+    RobotMode.FAULT_DAMP: "bold red",
     RobotMode.UNKNOWN: "bold magenta",
 }
-"""MOVE drives, STAND holds, DAMP is limp (a free-standing robot falls), UNKNOWN is news."""
+"""MOVE drives, STAND holds, DAMP is limp (a free-standing robot falls), FAULT_DAMP is limp on
+a fault (the SDK protocol's), UNKNOWN is news."""
 
 _LABEL_WIDTH = 6
 
