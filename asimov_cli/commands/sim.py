@@ -7,8 +7,12 @@ This is how to develop against a local server with no robot:
     asimov --url ws://localhost:7880 --api-key devkey --api-secret secret --room robot-1 \\
         tail telemetry
 
-It is the same model as `--sim`, speaking the real robot's wire: the `telemetry`
-data track at 10 Hz, system events on `system`, commands from `commands`.
+It is the same model as `--sim`, speaking the real robot's wire in either of
+its protocols. `--protocol cloud` (the default): the `telemetry` data track at
+10 Hz, system events on `system`, CloudCommands from `commands`.
+`--protocol sdk`: the `state` data track at 10 Hz, no events, RobotCommands from
+`commands` (and from the lossy `commands` data track of any participant), the
+RPC edge.getSystemInfo, and the attribute asimov.commands_track="1".
 """
 
 from __future__ import annotations
@@ -73,6 +77,16 @@ def sim(
             "--start-mode", metavar="MODE", help="DAMP, STAND or MOVE.", rich_help_panel=ROBOT
         ),
     ] = "STAND",
+    protocol: Annotated[
+        str | None,
+        typer.Option(
+            "--protocol",
+            metavar="cloud|sdk",
+            help="The protocol the robot speaks: cloud (CloudCommand, EdgeTelemetry on "
+            "`telemetry`) or sdk (RobotCommand, RobotState on `state`). Default: cloud.",
+            rich_help_panel=ROBOT,
+        ),
+    ] = None,
     settings: Annotated[
         list[str] | None,
         typer.Option(
@@ -88,7 +102,8 @@ def sim(
         typer.Option(
             "--record",
             metavar="FILE",
-            help="Append every command received, decoded, as one JSON line (- for stdout).",
+            help="Append every command received, decoded, as one JSON line (- for stdout); "
+            "sdk: with its mode, control, version, epoch, sequence, arm, path and any rejection.",
             rich_help_panel=ROBOT,
         ),
     ] = None,
@@ -141,9 +156,22 @@ def sim(
             f"time_scale={time_scale}",
             f"start_mode={start_mode}",
             f"armed={start_mode.strip().upper() != 'DAMP'}",
+            *_protocol_setting(protocol, parent.get("protocol")),
         )
         config = sim_config((*explicit, *(settings or ())))
     run_async(_serve(resolved, identity, config, record, duration))
+
+
+def _protocol_setting(own: str | None, root: object) -> tuple[str, ...]:
+    """`protocol=...` for SimConfig from `asimov sim --protocol` (or the root's, unless auto)."""
+    chosen = own
+    if chosen is None and isinstance(root, str) and root.strip().lower() != "auto":
+        chosen = root
+    if chosen is None:
+        return ()
+    if chosen.strip().lower() not in ("cloud", "sdk"):
+        raise UsageError(f"--protocol must be cloud or sdk for the robot, got {chosen!r}")
+    return (f"protocol={chosen.strip().lower()}",)
 
 
 async def _serve(
@@ -155,14 +183,27 @@ async def _serve(
 ) -> None:
     from asimov_cli.sim import SimRobot, SimRunner
     from asimov_cli.transports.livekit import LiveKitRobotEndpoint, mint_token
+    from asimov_cli.wire.protocols import COMMANDS_TRACK_ATTRIBUTE, WireProtocol
 
     assert conn.url is not None  # validate_connection checked it
+    sdk = config.protocol is WireProtocol.SDK
+    commands_track = sdk and config.commands_track
     token = conn.token
     if not token:
         assert conn.api_key and conn.api_secret and conn.room
-        token = mint_token(conn.api_key, conn.api_secret, conn.room, identity, robot=True)
-    endpoint = LiveKitRobotEndpoint(conn.url, token, connect_timeout=conn.connect_timeout)
+        attributes = {COMMANDS_TRACK_ATTRIBUTE: "1"} if commands_track else None
+        token = mint_token(
+            conn.api_key, conn.api_secret, conn.room, identity, robot=True, attributes=attributes
+        )
     robot = SimRobot(config)
+    endpoint = LiveKitRobotEndpoint(
+        conn.url,
+        token,
+        connect_timeout=conn.connect_timeout,
+        protocol=config.protocol,
+        commands_track=commands_track,
+        system_info=robot.system_info if sdk else None,
+    )
     sink = _open_record(record)
     runner = SimRunner(robot, endpoint, on_received=_recorder(sink))
     joined = False
@@ -171,8 +212,8 @@ async def _serve(
             joined = True
             print(
                 f"asimov sim: robot {endpoint.identity} in room {endpoint.room_name} at {conn.url}"
-                f" (seed {config.seed}, {config.start_mode}, time scale {config.time_scale:g});"
-                " Ctrl-C to leave",
+                f" (seed {config.seed}, {config.start_mode}, time scale {config.time_scale:g})"
+                f" speaking the {_speaks(config)}; Ctrl-C to leave",
                 file=sys.stderr,
                 flush=True,
             )
@@ -194,6 +235,19 @@ async def _serve(
                 file=sys.stderr,
                 flush=True,
             )
+
+
+def _speaks(config: SimConfig) -> str:
+    """Which protocol the robot speaks, for its start-up line."""
+    from asimov_cli.wire.protocols import WireProtocol
+
+    if config.protocol is WireProtocol.CLOUD:
+        return "cloud protocol (CloudCommand in, EdgeTelemetry on `telemetry`, events on `system`)"
+    track = " and the lossy `commands` track" if config.commands_track else ""
+    return (
+        f"sdk protocol (RobotCommand in on `commands`{track}, RobotState out on `state`, "
+        f"protocol_version {config.protocol_version})"
+    )
 
 
 async def _serve_until(duration: float | None, *events: Coroutine[Any, Any, object]) -> None:
@@ -227,16 +281,5 @@ def _recorder(sink: IO[str] | None) -> Callable[[ReceivedCommand], None] | None:
 
 
 def _write_record(sink: IO[str], received: ReceivedCommand) -> None:
-    from google.protobuf import json_format
-
-    line = {
-        "received_us": received.received_us,
-        "kind": received.kind,
-        "applied": received.applied,
-        "note": received.note,
-        "mode_after": str(received.mode_after),
-        "payload_hex": received.payload.hex(),
-        "command": json_format.MessageToDict(received.command, preserving_proto_field_name=True),
-    }
-    sink.write(json.dumps(line, separators=(",", ":")) + "\n")
+    sink.write(json.dumps(received.as_record(), separators=(",", ":")) + "\n")
     sink.flush()

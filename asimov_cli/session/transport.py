@@ -9,7 +9,6 @@ transport is tested by the same bytes.
 from __future__ import annotations
 
 import abc
-from collections.abc import Callable
 from typing import Protocol
 
 from asimov_cli.wire.protocols import WireProtocol
@@ -103,8 +102,11 @@ class Transport(abc.ABC):
         return None
 
 
-CommandHandler = Callable[[bytes, int], None]
-"""Called on the robot side with (payload, received_us) for each command packet."""
+class CommandHandler(Protocol):
+    """Called on the robot side with (payload, received_us) for each command packet."""
+
+    def __call__(self, payload: bytes, received_us: int, *, lossy: bool = False) -> None:
+        """`lossy`: it came as a frame of the lossy `commands` data track, not a packet."""
 
 
 class RobotEndpoint(abc.ABC):

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from asimov_cli.model.joints import JOINT_COUNT
 from asimov_cli.model.modes import RobotMode
+from asimov_cli.wire.protocols import WireProtocol
 
 STAND_RAMP_S = 2.0
 """Sim seconds the STAND ramp takes from the current pose to the stand pose (facts §3)."""
@@ -35,6 +36,9 @@ TEMP_HIGH_CLEAR_C = 55.0
 
 CAN_BUS_MOTORS = (7, 6, 6, 6)
 """Motors on each of the four CAN buses (25 in all)."""
+
+UINT32_MAX = 0xFFFFFFFF
+UINT64_MAX = 0xFFFFFFFFFFFFFFFF
 
 CONTROL_LOOP_HZ = 500.0
 POLICY_HZ = 50.0
@@ -68,6 +72,18 @@ class SimConfig:
         `hot_joint_c` °C instead of near ambient, then follows the thermal model.
         At 80 °C or more it raises MOTOR_OVERTEMP (which forces DAMP, latched);
         from 60 °C the MOTOR_TEMP_HIGH warning. For alert tests and demos.
+    protocol: which protocol the robot speaks: "cloud" (CloudCommand, EdgeTelemetry
+        on `telemetry`, EdgeEvents) or "sdk" (RobotCommand, RobotState on `state`,
+        no events; see `sim.sdk_wire`).
+    commands_track (sdk): the robot takes streamed setpoints on the lossy
+        `commands` data track and says so with the attribute asimov.commands_track="1".
+    protocol_version (sdk): the version RobotState reports (commands must still
+        carry 1); another value is for version-skew tests.
+    firmware_epoch (sdk): the firmware_epoch_id of the first boot (None: derived
+        from the seed; never 0).
+    restart_after_s: the firmware restarts once, this many real seconds in: a new
+        epoch, state and telemetry sequences from 1, the firmware clock from near
+        0, DAMP (robot-restarted tests).
     """
 
     seed: int = 0
@@ -88,6 +104,11 @@ class SimConfig:
     mic_active: bool = True
     hot_joint: int | None = None
     hot_joint_c: float = 85.0
+    protocol: WireProtocol = WireProtocol.CLOUD
+    commands_track: bool = True
+    protocol_version: int = 1
+    firmware_epoch: int | None = None
+    restart_after_s: float | None = None
 
     def __post_init__(self) -> None:
         _within("time_scale", self.time_scale, 1e-3, 1e3)
@@ -116,8 +137,17 @@ class SimConfig:
             )
         _within("hot_joint_c", self.hot_joint_c, -40.0, 150.0)
         self.start_mode = RobotMode(self.start_mode)  # accepts "DAMP" as well as the enum
-        if self.start_mode is RobotMode.UNKNOWN:
+        if self.start_mode not in (RobotMode.DAMP, RobotMode.STAND, RobotMode.MOVE):
             raise ValueError("start_mode must be DAMP, STAND or MOVE")
+        self.protocol = WireProtocol(self.protocol)  # accepts "sdk" as well as the enum
+        if not 0 <= self.protocol_version <= UINT32_MAX:
+            raise ValueError(f"protocol_version must be within 0..{UINT32_MAX}")
+        if self.firmware_epoch is not None and not 0 < self.firmware_epoch <= UINT64_MAX:
+            raise ValueError(
+                f"firmware_epoch must be within 1..{UINT64_MAX}, got {self.firmware_epoch}"
+            )
+        if self.restart_after_s is not None:
+            _within("restart_after_s", self.restart_after_s, 0.0, 1e6)
 
 
 def _within(name: str, value: float, low: float, high: float) -> None:

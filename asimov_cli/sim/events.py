@@ -16,6 +16,9 @@ Diagnostics, every `diagnostics_every_s`, look like a running edge's:
   again, so a fresh robot in STAND reports the warm-up figures, not zeros.
 - controller: "cloud" from the first command, "" again after
   `controller_timeout_s` link seconds without one.
+
+The SDK protocol has no events: a robot that speaks it builds none to send,
+and RobotState carries the same counters (`health`) in every frame.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from dataclasses import dataclass
 
 from asimov_cli.sim.config import CAN_BUS_MOTORS, CONTROL_LOOP_HZ, POLICY_HZ, SimConfig
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire.protocols import WireProtocol
 
 CLOUD = "cloud"
 
@@ -38,6 +42,16 @@ PERIODIC_ERRORS: tuple[tuple[pb.Subsystem, str, str], ...] = (
 
 ONNX_WARMUP_RUNS = 20
 """Inferences the edge runs at boot to warm up the policy network."""
+
+
+@dataclass(frozen=True)
+class Health:
+    """The edge's counters now: CAN per bus, and the policy network's timing."""
+
+    can: tuple[pb.CanBusHealth, ...]
+    onnx_avg_ms: float
+    onnx_max_ms: float
+    onnx_count: int
 
 
 @dataclass
@@ -57,6 +71,7 @@ class EdgeEvents:
         self._rng = rng
         self._clock_us = clock_us
         self._sequence = 0
+        self._sends = config.protocol is WireProtocol.CLOUD
         self._pending: list[pb.EdgeEvent] = []
         self._buses = [_Bus(motors) for motors in CAN_BUS_MOTORS]
         self.onnx_count = float(ONNX_WARMUP_RUNS)
@@ -74,7 +89,8 @@ class EdgeEvents:
         self._sequence = (self._sequence + 1) & 0xFFFFFFFF
         event.timestamp_us = self._clock_us()
         event.sequence = self._sequence
-        self._pending.append(event)
+        if self._sends:
+            self._pending.append(event)
         return event
 
     def pop(self) -> list[pb.EdgeEvent]:
@@ -129,33 +145,37 @@ class EdgeEvents:
             self._next_error_s = due + every
             self.error(*self._rng.choice(PERIODIC_ERRORS))
 
+    def health(self) -> Health:
+        """The CAN and ONNX counters as they stand (no event, nothing random)."""
+        can = tuple(
+            pb.CanBusHealth(
+                frames_sent=int(bus.sent),
+                frames_received=max(0, int(bus.sent) - bus.missed),
+                errors=bus.errors,
+                bus_offs=bus.bus_offs,
+            )
+            for bus in self._buses
+        )
+        avg, peak = self._onnx_ms
+        return Health(can, avg, peak, int(self.onnx_count))
+
     def _diagnostics(self) -> pb.EdgeDiagnostics:
-        health = []
         for bus in self._buses:
             # A rare lost frame or error frame, so the counters look alive.
             if self._rng.random() < 0.05:
                 bus.missed += 1
             if self._rng.random() < 0.02:
                 bus.errors += 1
-            sent = int(bus.sent)
-            health.append(
-                pb.CanBusHealth(
-                    frames_sent=sent,
-                    frames_received=max(0, sent - bus.missed),
-                    errors=bus.errors,
-                    bus_offs=bus.bus_offs,
-                )
-            )
         if self._window_inferences >= 1.0:
             avg = self._rng.uniform(2.0, 2.4)
             self._onnx_ms = (avg, avg + self._rng.uniform(0.3, 1.5))
         self._window_inferences = 0.0
-        avg, peak = self._onnx_ms
+        health = self.health()
         return pb.EdgeDiagnostics(
-            can_health=health,
-            onnx_avg_ms=avg,
-            onnx_max_ms=peak,
-            onnx_count=int(self.onnx_count),
+            can_health=health.can,
+            onnx_avg_ms=health.onnx_avg_ms,
+            onnx_max_ms=health.onnx_max_ms,
+            onnx_count=health.onnx_count,
             controller=self.controller,
             provisioned=True,
             cloud_connected=True,

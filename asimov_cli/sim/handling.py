@@ -58,11 +58,19 @@ class ModeMachine:
     _overlay: tuple[Schedule, float] | None
     _collapse_is_fall: bool
     _fall_direction: float
+    _fault_damp: bool
 
     # ---------------------------------------------------------------- state
     @property
     def mode(self) -> RobotMode:
         """The mode telemetry reports (STAND from the start of the STAND ramp)."""
+        return self._mode
+
+    @property
+    def reported_mode(self) -> RobotMode:
+        """The mode RobotState reports: FAULT_DAMP while a latched fault holds it in DAMP."""
+        if self._mode is RobotMode.DAMP and self._fault_damp:
+            return RobotMode.FAULT_DAMP
         return self._mode
 
     @property
@@ -174,8 +182,13 @@ class ModeMachine:
         self.body.begin_rise()
         return True, "STAND ramp started"
 
-    def _enter_damp(self, reason: str | None = None) -> None:
-        """DAMP now; `reason` is given when the firmware chose it (an auto-DAMP)."""
+    def _enter_damp(self, reason: str | None = None, *, fault: bool = False) -> None:
+        """DAMP now; `reason` is given when the firmware chose it (an auto-DAMP).
+
+        `fault`: a latched fault forced it (FAULT_DAMP until the robot stands
+        again; a DAMP command on a faulted robot leaves it so).
+        """
+        self._fault_damp = fault or (self._mode is RobotMode.DAMP and self._fault_damp)
         if self._mode is RobotMode.MOVE and self._upright():
             self._collapse_is_fall = True
         if reason is not None:

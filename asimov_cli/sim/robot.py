@@ -15,30 +15,39 @@ from asimov_cli.model.alerts import (
 )
 from asimov_cli.model.joints import JOINT_COUNT
 from asimov_cli.model.modes import RobotMode
+from asimov_cli.sim.battery import Battery
 from asimov_cli.sim.body import Body, Velocity
 from asimov_cli.sim.config import ARM_HOLD_S, FALLEN_GRAVITY_Z, UPRIGHT_GRAVITY_Z, SimConfig
 from asimov_cli.sim.events import EdgeEvents
-from asimov_cli.sim.handling import AutoDamp, ModeMachine
-from asimov_cli.sim.record import ReceivedCommand
+from asimov_cli.sim.handling import AutoDamp
+from asimov_cli.sim.record import LOSSY, RELIABLE, ReceivedCommand
+from asimov_cli.sim.sdk_robot import SdkFirmware
+from asimov_cli.sim.sdk_state import StateBuilder
 from asimov_cli.sim.telemetry import TelemetryBuilder
 from asimov_cli.sim.thermal import ActiveAlert, Thermal
 from asimov_cli.sim.trajectory import Schedule, TrajectorySession
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io_pb2 as io
+from asimov_cli.wire.protocols import WireProtocol
 
 MAX_SUBSTEP_S = 0.02
 
 
-class SimRobot(ModeMachine):
+class SimRobot(SdkFirmware):
     """The simulated robot: a DAMP/STAND/MOVE state machine over a body, motors and an edge.
 
     Feed it command bytes with `handle_command`, advance it with `step(dt_s)`
-    (sim seconds), read it with `make_telemetry()` / `telemetry_frame()` and
-    collect system events with `pop_events()`. Everything random comes from
-    generators seeded by `config.seed`, so the same seed and the same calls give
-    the same bytes; pass `clock_us` to make the wall-clock timestamps repeatable
-    too. `commands` records every decoded packet as it arrived (`ReceivedCommand`),
-    applied or not; `auto_damps` every DAMP the firmware chose by itself.
+    (sim seconds), read it with `make_telemetry()` / `make_state()` /
+    `telemetry_frame()` and collect system events with `pop_events()`. It
+    speaks `config.protocol`: the cloud protocol's CloudCommand, EdgeTelemetry
+    and events, or the SDK's RobotCommand and RobotState with no events
+    (`sim.sdk_wire` for how commands are read, `sim.sdk_state` for the state).
+    Everything random comes from generators seeded by `config.seed`, so the
+    same seed and the same calls give the same bytes; pass `clock_us` to make
+    the wall-clock timestamps repeatable too. `commands` records every decoded
+    packet as it arrived (`ReceivedCommand`), applied or not; `auto_damps`
+    every DAMP the firmware chose by itself.
 
     The rules follow the maker's "Robot Control" page (facts §3):
 
@@ -81,6 +90,13 @@ class SimRobot(ModeMachine):
     safety layer forces DAMP and sets error_flags bit 0 (DAMP latched) with the
     alert's bit; both bits stay until restart (a new SimRobot). `hot_joint`
     in the config starts one motor hot, so this can happen on the first frame.
+    RobotState reports that DAMP as FAULT_DAMP.
+
+    Restart (`restart()`, or once `config.restart_after_s` link seconds in): the
+    firmware reboots into DAMP with a new firmware_epoch_id, state and
+    telemetry sequences from 1, its clock from `RESTART_BOOT_US`, and the
+    sticky error flags cleared (those of critical alerts still active come
+    back at once).
     """
 
     def __init__(
@@ -106,6 +122,11 @@ class SimRobot(ModeMachine):
         )
         self.events = EdgeEvents(self.config, random.Random(f"{seed}:events"), clock_us)
         self.telemetry = TelemetryBuilder(self, random.Random(f"{seed}:noise"))
+        self.state = StateBuilder(
+            self, random.Random(f"{seed}:state"), random.Random(f"{seed}:epoch")
+        )
+        self.battery = Battery(random.Random(f"{seed}:battery"), self.config.ambient_c)
+        self.restarts = 0
         self._drop_rng = random.Random(f"{seed}:drop")
         self._corrupt_rng = random.Random(f"{seed}:corrupt")
         self._mode = start
@@ -117,6 +138,7 @@ class SimRobot(ModeMachine):
         self._overlay: tuple[Schedule, float] | None = None
         self._collapse_is_fall = False
         self._fall_direction = 0.0
+        self._fault_damp = False
         self._fall_alert_us: int | None = None
         self._on_new_alerts(self.thermal.check(self.fw_time_us))
 
@@ -126,8 +148,16 @@ class SimRobot(ModeMachine):
         return self.telemetry.fw_origin_us + round(self.sim_time * 1e6)
 
     # ---------------------------------------------------------------- input
-    def handle_command(self, payload: bytes, received_us: int) -> ReceivedCommand | None:
-        """Decode and apply one command packet; undecodable bytes are only counted."""
+    def handle_command(
+        self, payload: bytes, received_us: int, *, lossy: bool = False
+    ) -> ReceivedCommand | None:
+        """Decode and apply one command packet (`lossy`: it came on the commands track).
+
+        Cloud protocol: undecodable bytes are only counted. SDK protocol: every
+        packet is recorded, a rejected one with its reason (`sim.sdk_wire`).
+        """
+        if self.config.protocol is WireProtocol.SDK:
+            return self._handle_robot_command(payload, received_us, LOSSY if lossy else RELIABLE)
         command = codec.decode_command(payload)
         if command is None:
             self.undecodable += 1
@@ -139,6 +169,21 @@ class SimRobot(ModeMachine):
         if applied:
             self.telemetry.command_applied(command.sequence, received_us)
         return record
+
+    def restart(self) -> None:
+        """The firmware reboots now (see the class docstring)."""
+        self.restarts += 1
+        self.state.restart()
+        self.telemetry.restart(round(self.sim_time * 1e6))
+        self._enter_damp("firmware restart")
+        self._fault_damp = False
+        self._upright_s = 0.0
+        self.error_flags = 0
+        for alert in self.thermal.active.values():
+            if alert.rule.severity is Severity.CRITICAL:
+                self.error_flags |= error_flag_for_alert(alert.rule.alert_id)
+        if self._fall_alert_us is not None:
+            self.error_flags |= error_flag_for_alert(FALL_DETECTED)
 
     def inject_error(self, subsystem: pb.Subsystem, code: str, message: str) -> pb.EdgeEvent:
         """Queue an EdgeError event, as the edge reports a failing subsystem."""
@@ -174,6 +219,9 @@ class SimRobot(ModeMachine):
 
     def _substep(self, h: float) -> None:
         self.sim_time += h
+        restart_after = self.config.restart_after_s
+        if restart_after is not None and not self.restarts and self.link_time >= restart_after:
+            self.restart()
         body = self.body
         if self._mode is RobotMode.DAMP:
             body.limp(h, self._fall_direction)
@@ -185,6 +233,7 @@ class SimRobot(ModeMachine):
             body.hold(h, self._targets(), self.walking_velocity)
         if self._mode is not RobotMode.DAMP:
             self._upright_s = self._upright_s + h if self._upright() else 0.0
+        self.battery.step(h, body.current)
         self._on_new_alerts(self.thermal.step(h, body.current, self.fw_time_us))
         self._expire_session()
         self._update_fall()
@@ -197,7 +246,7 @@ class SimRobot(ModeMachine):
                 self.error_flags |= error_flag_for_alert(alert.rule.alert_id)
             if alert.rule.alert_id == MOTOR_OVERTEMP and self._mode is not RobotMode.DAMP:
                 self.error_flags |= DAMP_LATCHED_FLAG
-                self._enter_damp(f"motor {alert.source_id} over temperature")
+                self._enter_damp(f"motor {alert.source_id} over temperature", fault=True)
 
     def _update_fall(self) -> None:
         gravity_z = self.body.gravity()[2]
@@ -214,13 +263,21 @@ class SimRobot(ModeMachine):
         """The next telemetry frame (advances the telemetry sequence)."""
         return self.telemetry.build()
 
-    def telemetry_frame(self) -> bytes | None:
-        """The next frame's bytes, or None when `drop_fraction` loses it on the way.
+    def make_state(self) -> io.RobotState:
+        """The next RobotState frame (advances the state sequence; SDK protocol)."""
+        return self.state.build()
 
-        A dropped frame still used its sequence number, as a frame lost on the
-        link would: the client sees the gap.
+    def telemetry_frame(self) -> bytes | None:
+        """The next frame's bytes in the robot's protocol (EdgeTelemetry or RobotState).
+
+        None when `drop_fraction` loses it on the way. A dropped frame still
+        used its sequence number, as a frame lost on the link would: the client
+        sees the gap.
         """
-        payload = self.make_telemetry().SerializeToString()
+        if self.config.protocol is WireProtocol.SDK:
+            payload = self.make_state().SerializeToString()
+        else:
+            payload = self.make_telemetry().SerializeToString()
         if self._drop_rng.random() < self.config.drop_fraction:
             return None
         if self._corrupt_rng.random() < self.config.corrupt_fraction:

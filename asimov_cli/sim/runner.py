@@ -3,7 +3,8 @@
 One task ticks at `telemetry_hz` of *real* time, so the link carries the load
 a real robot puts on it whatever the `time_scale`, and publishes one frame per
 tick. A second task sends system events as soon as they are due (a command's
-controller event goes out at once, not at the next tick).
+controller event goes out at once, not at the next tick); a robot that speaks
+the SDK protocol has none, and publishes RobotState frames on the same ticks.
 
 The physics is advanced by the real time that passed times `time_scale`
 whenever something happens: at each tick, before each command is handled (so
@@ -147,7 +148,7 @@ class SimRunner:
         self.robot.step((now - self._stepped_at) * self.robot.config.time_scale)
         self._stepped_at = now
 
-    def _on_command(self, payload: bytes, received_us: int) -> None:
+    def _on_command(self, payload: bytes, received_us: int, *, lossy: bool = False) -> None:
         if self.failure is not None:
             return
         try:
@@ -155,7 +156,7 @@ class SimRunner:
         except Exception as exc:  # as a crashed tick would: stop, do not half-handle
             self._fail(exc)
             return
-        record = self.robot.handle_command(payload, received_us)
+        record = self.robot.handle_command(payload, received_us, lossy=lossy)
         if record is not None and self.on_received is not None:
             self.on_received(record)
         self._wake.set()

@@ -30,6 +30,8 @@ _FW_MODE: dict[RobotMode, pb.FirmwareMode] = {
 }
 
 FW_BOOT_US = 42_000_000
+RESTART_BOOT_US = 1_500_000
+"""The firmware clock just after a restart: a reboot takes about this long."""
 UINT32_MAX = 0xFFFFFFFF
 VIDEO_FRAME_US = 33_333
 AUDIO_FRAME_US = 20_000
@@ -44,6 +46,12 @@ class TelemetryBuilder:
         self.sequence = 0
         self.fw_origin_us = FW_BOOT_US
         self._applied: tuple[int, int, int] | None = None
+
+    def restart(self, sim_us: int) -> None:
+        """The firmware rebooted `sim_us` into the simulation: its clock and sequence start over."""
+        self.sequence = 0
+        self.fw_origin_us = RESTART_BOOT_US - sim_us
+        self._applied = None
 
     def command_applied(self, sequence: int, received_us: int) -> None:
         """Remember the timing of a command that took effect."""

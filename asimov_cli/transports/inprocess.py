@@ -9,6 +9,7 @@ are waiting are dropped, as LiveKit's `try_push` does).
 from __future__ import annotations
 
 import asyncio
+import functools
 from collections.abc import Callable
 
 from asimov_cli.session.errors import LinkError
@@ -50,9 +51,11 @@ class _ClientEnd(Transport):
         handler = self._link.on_command
         if handler is None:
             raise LinkError("the simulated robot is not running")
-        if lossy and self._link.commands_track:
+        track = lossy and self._link.commands_track
+        if track:
             self._link.lossy_commands += 1
-        asyncio.get_running_loop().call_soon(handler, bytes(payload), now_us())
+        deliver = functools.partial(handler, bytes(payload), now_us(), lossy=track)
+        asyncio.get_running_loop().call_soon(deliver)
 
     async def close(self) -> None:
         self._link.sink = None

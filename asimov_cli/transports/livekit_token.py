@@ -15,6 +15,7 @@ import secrets
 import socket
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import timedelta
 
@@ -40,9 +41,14 @@ def mint_token(
     identity: str,
     *,
     robot: bool = False,
+    attributes: Mapping[str, str] | None = None,
     ttl: timedelta = TOKEN_TTL,
 ) -> str:
-    """A signed token to join `room` as `identity`: data, subscribe; media only if `robot`."""
+    """A signed token to join `room` as `identity`: data, subscribe; media only if `robot`.
+
+    `attributes` are the participant attributes it joins with (a robot's
+    asimov.commands_track): set by the token, they are there from the join on.
+    """
     from livekit import api
 
     grants = api.VideoGrants(
@@ -53,6 +59,8 @@ def mint_token(
         can_subscribe=True,
     )
     token = api.AccessToken(api_key, api_secret).with_identity(identity).with_grants(grants)
+    if attributes:
+        token = token.with_attributes(dict(attributes))
     with warnings.catch_warnings():
         # PyJWT warns about HMAC keys under 32 bytes; `livekit-server --dev`'s
         # secret is 6. Whether a secret is strong enough is the server's call.
