@@ -23,6 +23,7 @@ from asimov_cli.commands.signals import run_motion, signal_received
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.model.text import escape_control
 from asimov_cli.session.errors import UsageError
+from asimov_cli.wire.protocols import WireProtocol
 
 if TYPE_CHECKING:
     from asimov_cli.recording.writer import Recorder
@@ -119,11 +120,14 @@ class _Progress:
 
 
 def _counts(recorder: Recorder) -> str:
-    counts = recorder.counts
-    return (
-        f"{counts['telemetry']} telemetry frames, {counts['events']} events, "
-        f"{recorder.size / 1024:.1f} KiB to {escape_control(str(recorder.path))}"
+    # The SDK protocol's frames are RobotState, and it has no system events.
+    sdk = recorder.protocol is WireProtocol.SDK
+    flows = (
+        f"{recorder.frames} state frames"
+        if sdk
+        else f"{recorder.frames} telemetry frames, {recorder.counts['events']} events"
     )
+    return f"{flows}, {recorder.size / 1024:.1f} KiB to {escape_control(str(recorder.path))}"
 
 
 def _summary(recorder: Recorder, elapsed: float, ended: str, as_json: bool) -> None:
@@ -132,7 +136,8 @@ def _summary(recorder: Recorder, elapsed: float, ended: str, as_json: bool) -> N
             json.dumps(
                 {
                     "file": str(recorder.path),
-                    "telemetry": recorder.counts["telemetry"],
+                    "protocol": str(recorder.protocol),
+                    "telemetry": recorder.frames,
                     "events": recorder.counts["events"],
                     "commands": recorder.counts["commands"],
                     "bytes": recorder.size,

@@ -5,6 +5,14 @@ recording cut short (a killed process, a full disk) still plays up to its
 last complete chunk. What stops the reading early is kept in `damage`, a
 sentence for the user; `complete` says whether the file ended with its
 footer. A file that is not MCAP at all is refused at once (BadRecording).
+
+`protocol` is the robot's protocol as far as the file has been read: its
+`asimov` metadata's `protocol`, else that of its channels, else cloud (a file
+from before the SDK protocol). A file with both protocols' channels, or
+whose metadata names another protocol than its channels, is refused
+(BadRecording) when that is read. `read_protocol` reads a complete file's
+summary (every channel), or a file cut short up to its first message (where
+asimov's own files have all their channels).
 """
 
 from __future__ import annotations
@@ -15,11 +23,19 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
+from mcap.reader import SeekingReader
 from mcap.records import Channel, Footer, McapRecord, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from asimov_cli.recording.format import MESSAGE_ENCODING, SCHEMA_NAMES, RecordedMessage
+from asimov_cli.recording.format import (
+    ASIMOV_METADATA,
+    MESSAGE_ENCODING,
+    PROTOCOL_KEY,
+    RecordedMessage,
+    protocol_of_channel,
+)
 from asimov_cli.session.errors import BadRecording
+from asimov_cli.wire.protocols import WireProtocol
 
 MAGIC = b"\x89MCAP0\r\n"
 # No record of an asimov recording comes near this; a corrupt length must not allocate GiBs.
@@ -35,7 +51,17 @@ class RecordingReader:
         self.complete = False
         self.metadata: dict[str, dict[str, str]] = {}
         self.messages_read = 0
+        # The asimov channels read so far: (topic, the protocol whose schema it has).
+        self.channels: list[tuple[str, WireProtocol]] = []
         self._stream = _open(path)
+
+    @property
+    def protocol(self) -> WireProtocol:
+        """The robot's protocol, from what was read so far (see the module docstring)."""
+        named = self.metadata.get(ASIMOV_METADATA, {}).get(PROTOCOL_KEY)
+        if named is not None:
+            return WireProtocol(named)  # _check_protocols made sure it is one
+        return self.channels[0][1] if self.channels else WireProtocol.CLOUD
 
     def close(self) -> None:
         """Close the file."""
@@ -75,18 +101,82 @@ class RecordingReader:
             elif isinstance(record, Schema):
                 schemas[record.id] = record.name
             elif isinstance(record, Channel):
-                # Only asimov's channels, with the schema they must have: foreign data is skipped.
-                wanted = SCHEMA_NAMES.get(record.topic)
-                if (
-                    wanted is not None
-                    and record.message_encoding == MESSAGE_ENCODING
-                    and schemas.get(record.schema_id) == wanted
-                ):
+                if self._take_channel(record, schemas.get(record.schema_id, "")):
                     topics[record.id] = record.topic
             elif isinstance(record, Metadata):
                 self.metadata[record.name] = dict(record.metadata)
+                self._check_protocols()
             elif isinstance(record, Footer):
                 self.complete = True
+
+    def read_summary(self) -> bool:
+        """Take a complete file's channels and metadata from its summary; False without one.
+
+        BadRecording, as `messages` would raise it later, for a file that mixes the protocols.
+        """
+        try:
+            seeking = SeekingReader(self._stream, validate_crcs=True)
+            summary = seeking.get_summary()
+            metadata = [] if summary is None else list(seeking.iter_metadata())
+        except Exception:  # cut short or damaged: the stream pass finds what it can
+            return False
+        finally:
+            self._stream.seek(0)
+        if summary is None:
+            return False
+        for record in metadata:
+            self.metadata[record.name] = dict(record.metadata)
+        for channel in summary.channels.values():
+            schema = summary.schemas.get(channel.schema_id)
+            self._take_channel(channel, schema.name if schema is not None else "")
+        self._check_protocols()
+        return True
+
+    def _take_channel(self, channel: Channel, schema_name: str) -> bool:
+        """True for one of asimov's channels, with the schema it must have (noted and checked)."""
+        protocol = protocol_of_channel(channel.topic, schema_name)
+        if protocol is None or channel.message_encoding != MESSAGE_ENCODING:
+            return False  # foreign data is skipped
+        if (channel.topic, protocol) not in self.channels:
+            self.channels.append((channel.topic, protocol))
+        self._check_protocols()
+        return True
+
+    def _check_protocols(self) -> None:
+        """BadRecording for a file that mixes the protocols (its channels, or them and its word)."""
+        by_protocol: dict[WireProtocol, list[str]] = {}
+        for topic, protocol in self.channels:
+            by_protocol.setdefault(protocol, []).append(f"`{topic}`")
+        named = self.metadata.get(ASIMOV_METADATA, {}).get(PROTOCOL_KEY)
+        if len(by_protocol) > 1:
+            cloud = ", ".join(by_protocol[WireProtocol.CLOUD])
+            sdk = ", ".join(by_protocol[WireProtocol.SDK])
+            raise BadRecording(
+                f"{self.path} mixes the cloud protocol's {cloud} and the SDK protocol's {sdk}: "
+                "asimov replays one protocol per recording"
+            )
+        if named is None:
+            return
+        if named not in {p.value for p in WireProtocol}:
+            raise BadRecording(f"{self.path} names protocol {named!r}, which asimov does not know")
+        for protocol, channels in by_protocol.items():
+            if protocol != named:
+                raise BadRecording(
+                    f"{self.path} says it holds the {named} protocol but has the {protocol} "
+                    f"protocol's {', '.join(channels)}"
+                )
+
+
+def read_protocol(path: Path) -> WireProtocol:
+    """The protocol of the recording at `path`: from its summary, else up to its first message.
+
+    BadRecording for a file that is not MCAP, or mixes the protocols in what was read.
+    """
+    with RecordingReader(path) as reader:
+        if not reader.read_summary():
+            for _message in reader.messages():
+                break
+        return reader.protocol
 
 
 class _StrictStreamReader(StreamReader):

@@ -1,11 +1,20 @@
 """`Recorder`: writes a session's telemetry, events and commands to an MCAP file as they pass.
 
-    recorder = Recorder.create(path)          # RecordingFailed / UsageError before connecting
+    recorder = Recorder.create(path, protocol=None)  # fails here, before connecting
     async with recorder:                      # flushes a chunk every `flush_interval` seconds
         async with RobotSession(transport, taps=[recorder]) as session:
+            recorder.set_protocol(transport.protocol)  # known once the transport opened
             recorder.add_metadata(ASIMOV_METADATA, {...})
             ...
     # leaving the block writes the summary: a complete, indexed file
+
+The channels are those of the robot's protocol (format.py): `telemetry`,
+`events` and `commands` for the cloud protocol, `state` and `commands` for the
+SDK's. A recorder made with `protocol=None` holds what it is given until
+`set_protocol` names it (frames can arrive while the transport is still
+opening), then writes it all, in order; one never told writes no messages.
+Which protocol a payload belongs to comes from the recorder's protocol, never
+from the type of the decoded message the tap is also given.
 
 Chunks are zstd-compressed and closed every `flush_interval` seconds, and
 fsync'd in a worker thread (a slow disk never holds up the event loop, which
@@ -22,30 +31,45 @@ import asyncio
 import contextlib
 import os
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import TracebackType
 from typing import IO
 
+from google.protobuf.message import Message
 from mcap.writer import CompressionType, Writer
 
 from asimov_cli import __version__
 from asimov_cli.recording.format import (
     COMMANDS_TOPIC,
     EVENTS_TOPIC,
+    FRAMES_TOPIC,
     MESSAGE_ENCODING,
-    SCHEMA_NAMES,
-    TELEMETRY_TOPIC,
-    TOPICS,
+    PROTOCOL_SCHEMAS,
     file_descriptor_set,
 )
 from asimov_cli.session.errors import AsimovError, RecordingFailed, UsageError
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io_pb2 as io
+from asimov_cli.wire.protocols import WireProtocol
 
 FLUSH_INTERVAL_S = 2.0
 # Large enough that only the timer closes a chunk at telemetry rates.
 CHUNK_SIZE = 4 * 1024 * 1024
+# What a recorder not yet told its protocol holds at most (the oldest go first): the session
+# tells it as soon as the transport opened, a moment after the first frames can arrive.
+HELD_LIMIT = 4096
+_FRAMES = "frames"  # a telemetry frame (EdgeTelemetry or RobotState), before its topic is known
+
+# Each schema's message, read for its `timestamp_us` (the publish time).
+_STAMPED: dict[str, type[Message]] = {
+    "menlo.edge.EdgeTelemetry": pb.EdgeTelemetry,
+    "menlo.edge.EdgeEvent": pb.EdgeEvent,
+    "menlo.edge.CloudCommand": pb.CloudCommand,
+    "asimov.io.RobotState": io.RobotState,
+    "asimov.io.RobotCommand": io.RobotCommand,
+}
 
 
 class Recorder:
@@ -56,10 +80,12 @@ class Recorder:
         path: Path,
         stream: IO[bytes],
         *,
+        protocol: WireProtocol | None = WireProtocol.CLOUD,
         flush_interval: float = FLUSH_INTERVAL_S,
         monotonic: Callable[[], float] = time.monotonic,
     ) -> None:
         self.path = path
+        self.protocol: WireProtocol | None = None  # set by set_protocol
         self.flush_interval = flush_interval
         self.counts: Counter[str] = Counter()
         self.failure: RecordingFailed | None = None
@@ -69,6 +95,8 @@ class Recorder:
         self._monotonic = monotonic
         self._writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
         self._channels: dict[str, int] = {}
+        self._schemas: dict[str, str] = {}  # topic -> schema name, once the protocol is known
+        self._held: deque[tuple[str, bytes, int]] = deque(maxlen=HELD_LIMIT)
         self._sequences: Counter[str] = Counter()
         self._flushed_at = monotonic()
         self._ticker: asyncio.Task[None] | None = None
@@ -77,17 +105,21 @@ class Recorder:
         self._finished = False
         self._size = 0
         self._guarded(self._start)
+        if protocol is not None:
+            self.set_protocol(protocol)
 
     @classmethod
     def create(
         cls,
         path: Path,
         *,
+        protocol: WireProtocol | None = WireProtocol.CLOUD,
         flush_interval: float = FLUSH_INTERVAL_S,
         monotonic: Callable[[], float] = time.monotonic,
     ) -> Recorder:
         """A recorder writing a new file at `path`; it refuses to replace an existing one.
 
+        `protocol` None: the robot's protocol is not known yet (see set_protocol).
         UsageError (exit 2) when the file exists, RecordingFailed (exit 1) when it
         cannot be created (no such directory, no permission, a full disk).
         """
@@ -98,7 +130,9 @@ class Recorder:
         except OSError as error:
             raise RecordingFailed(f"cannot record to {path}: {error.strerror or error}") from None
         try:
-            return cls(path, stream, flush_interval=flush_interval, monotonic=monotonic)
+            return cls(
+                path, stream, protocol=protocol, flush_interval=flush_interval, monotonic=monotonic
+            )
         except BaseException:
             stream.close()
             raise
@@ -106,38 +140,73 @@ class Recorder:
     # ------------------------------------------------------------- writing
     def _start(self) -> None:
         self._writer.start(profile="", library=f"asimov-cli {__version__}")
-        descriptors = file_descriptor_set()
-        for topic in TOPICS:
-            schema = self._writer.register_schema(SCHEMA_NAMES[topic], "protobuf", descriptors)
-            self._channels[topic] = self._writer.register_channel(
-                topic, MESSAGE_ENCODING, schema_id=schema
-            )
         self._flush()
+
+    def set_protocol(self, protocol: WireProtocol) -> None:
+        """Name the robot's protocol: its channels are registered and what was held is written.
+
+        Once only; ValueError for a second, different protocol (a file holds one).
+        """
+        if self.protocol is not None:
+            if protocol != self.protocol:
+                raise ValueError(f"this recording is {self.protocol}, not {protocol}")
+            return
+        self.protocol = protocol
+        self._schemas = PROTOCOL_SCHEMAS[protocol]
+
+        def register() -> None:
+            for topic, name in self._schemas.items():
+                schema = self._writer.register_schema(
+                    name, MESSAGE_ENCODING, file_descriptor_set(name)
+                )
+                self._channels[topic] = self._writer.register_channel(
+                    topic, MESSAGE_ENCODING, schema_id=schema
+                )
+
+        self._guarded(register)
+        held, self._held = list(self._held), deque(maxlen=HELD_LIMIT)
+        for kind, payload, log_us in held:
+            self._add(kind, payload, log_us)
+
+    @property
+    def frames(self) -> int:
+        """Telemetry frames written so far (EdgeTelemetry or RobotState, per the protocol)."""
+        return self.counts[FRAMES_TOPIC[self.protocol]] if self.protocol is not None else 0
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """One metadata record (text keys and values), e.g. who was recorded."""
         self._guarded(lambda: self._writer.add_metadata(name, dict(data)))
 
-    def on_telemetry(self, payload: bytes, received_us: int, message: pb.EdgeTelemetry) -> None:
-        """Tap: one telemetry frame as received."""
-        self._add(TELEMETRY_TOPIC, payload, received_us, message.timestamp_us)
+    def on_telemetry(self, payload: bytes, received_us: int, message: object) -> None:
+        """Tap: one telemetry frame (EdgeTelemetry or RobotState) as received."""
+        self._add(_FRAMES, payload, received_us)
 
-    def on_event(self, payload: bytes, received_us: int, message: pb.EdgeEvent) -> None:
-        """Tap: one system event as received."""
-        self._add(EVENTS_TOPIC, payload, received_us, message.timestamp_us)
+    def on_event(self, payload: bytes, received_us: int, message: object) -> None:
+        """Tap: one system event as received (the SDK protocol has none: not recorded)."""
+        self._add(EVENTS_TOPIC, payload, received_us)
 
-    def on_command(self, payload: bytes, sent_us: int, message: pb.CloudCommand) -> None:
-        """Tap: one command as sent."""
-        self._add(COMMANDS_TOPIC, payload, sent_us, message.timestamp_us)
+    def on_command(self, payload: bytes, sent_us: int, message: object) -> None:
+        """Tap: one command (CloudCommand or RobotCommand) as sent."""
+        self._add(COMMANDS_TOPIC, payload, sent_us)
 
-    def _add(self, topic: str, payload: bytes, log_us: int, stamp_us: int) -> None:
+    def _add(self, kind: str, payload: bytes, log_us: int) -> None:
+        if self.failure is not None:
+            raise self.failure
+        if self.protocol is None:
+            self._held.append((kind, payload, log_us))
+            return
+        topic = FRAMES_TOPIC[self.protocol] if kind == _FRAMES else kind
+        schema = self._schemas.get(topic)
+        if schema is None:
+            return  # an event in a protocol that has none
+
         def add() -> None:
             self._sequences[topic] += 1
             self._writer.add_message(
                 self._channels[topic],
                 log_time=log_us * 1000,
                 data=payload,
-                publish_time=_publish_time_ns(stamp_us, log_us),
+                publish_time=_publish_time_ns(_timestamp_us(schema, payload), log_us),
                 sequence=self._sequences[topic] & 0xFFFFFFFF,
             )
             self.counts[topic] += 1
@@ -275,6 +344,14 @@ class Recorder:
 
 
 _MAX_TIME_NS = 2**64 - 1
+
+
+def _timestamp_us(schema: str, payload: bytes) -> int:
+    """The payload's own `timestamp_us`, read from its bytes; 0 when they cannot be read."""
+    try:
+        return int(getattr(_STAMPED[schema].FromString(payload), "timestamp_us", 0))
+    except Exception:  # any parse failure: the log time stands in
+        return 0
 
 
 def _publish_time_ns(stamp_us: int, log_us: int) -> int:

@@ -1,12 +1,18 @@
 """`ReplayTransport`: an MCAP recording as the robot, for `--replay FILE.mcap`.
 
-Once the command opens its first stream, the recording's telemetry and
-events are delivered to the session with the times they were received then,
-at the recorded pace divided by `speed` (`math.inf`: as fast as the readers
-take them, so that `tail --json` converts a file losslessly). The commands it holds are what the
-recording client sent; they are not played. When the file ends the streams
-end (`on_source_ended`), or it starts over with `loop`. A damaged file plays
+Once the command opens its first stream, the recording's telemetry (for the
+SDK protocol, its RobotState frames) and events are delivered to the session
+with the times they were received then, at the recorded pace divided by
+`speed` (`math.inf`: as fast as the readers take them, so that `tail --json`
+converts a file losslessly). The commands it holds are what the recording
+client sent; they are not played. When the file ends the streams end
+(`on_source_ended`), or it starts over with `loop`. A damaged file plays
 up to the damage, then ends the link with BadRecording (exit 2).
+
+The robot's protocol (`protocol`) is read from the file when it opens: its
+metadata, else its channels; a file from before the SDK protocol is cloud. A
+file that mixes the two is refused (BadRecording), at open when that shows
+before its first message, else when the replay reaches it.
 
 A recording takes no commands: `send_command` raises ReadOnlySource.
 """
@@ -20,10 +26,17 @@ import time
 from collections.abc import Awaitable, Callable
 from pathlib import Path
 
-from asimov_cli.recording.format import ASIMOV_METADATA, EVENTS_TOPIC, TELEMETRY_TOPIC
-from asimov_cli.recording.reader import RecordingReader
+from asimov_cli.recording.format import (
+    ASIMOV_METADATA,
+    EVENTS_TOPIC,
+    PROTOCOL_KEY,
+    STATE_TOPIC,
+    TELEMETRY_TOPIC,
+)
+from asimov_cli.recording.reader import RecordingReader, read_protocol
 from asimov_cli.session.errors import BadRecording, ReadOnlySource
 from asimov_cli.session.transport import Transport, TransportSink
+from asimov_cli.wire.protocols import WireProtocol
 
 # The replay starts when the command opens its first stream (at most this long after opening),
 READERS_WAIT_S = 10.0
@@ -33,6 +46,8 @@ READERS_GRACE_S = 0.05
 MAX_BACKLOG = 16
 # but not for a reader that stopped reading altogether.
 MAX_BACKLOG_WAIT_S = 1.0
+# The topics played, each to the sink's method for it; `commands` (what the client sent) is not.
+_FRAME_TOPICS = (TELEMETRY_TOPIC, STATE_TOPIC)
 
 
 class ReplayTransport(Transport):
@@ -57,6 +72,12 @@ class ReplayTransport(Transport):
         self._sleep = sleep
         self._reader: RecordingReader | None = None  # the pass being played, or the last
         self._player: asyncio.Task[None] | None = None
+        self._protocol = WireProtocol.CLOUD
+
+    @property
+    def protocol(self) -> WireProtocol:
+        """The protocol of the robot that was recorded, read from the file at open."""
+        return self._protocol
 
     @property
     def description(self) -> str:
@@ -69,10 +90,17 @@ class ReplayTransport(Transport):
     def metadata(self) -> dict[str, str]:
         """The recording's own `asimov` metadata, once read, and the file."""
         recorded = self._reader.metadata.get(ASIMOV_METADATA, {}) if self._reader else {}
-        return {**recorded, "source": "replay", "replay_of": str(self.path)}
+        return {
+            **recorded,
+            PROTOCOL_KEY: str(self._protocol),
+            "source": "replay",
+            "replay_of": str(self.path),
+        }
 
     async def open(self, sink: TransportSink) -> None:
-        self._reader = RecordingReader(self.path)  # BadRecording for a missing or non-MCAP file
+        # BadRecording for a missing or non-MCAP file, or one that mixes the protocols.
+        self._protocol = read_protocol(self.path)
+        self._reader = RecordingReader(self.path)
         self._player = asyncio.create_task(self._play(sink, self._reader))
 
     async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
@@ -90,7 +118,12 @@ class ReplayTransport(Transport):
     async def _play(self, sink: TransportSink, reader: RecordingReader) -> None:
         await self._wait_for_readers(sink)
         while True:
-            played = await self._play_once(sink, reader)
+            try:
+                played = await self._play_once(sink, reader)
+            except BadRecording as error:  # the protocols mixed further into the file
+                reader.close()
+                sink.on_link_lost(error)
+                return
             reader.close()
             if reader.damage is not None:
                 sink.on_link_lost(BadRecording(f"{self.path}: {reader.damage}"))
@@ -106,7 +139,7 @@ class ReplayTransport(Transport):
         played = 0
         start_log_ns = start_mono = 0.0
         for message in reader.messages():
-            if message.topic not in (TELEMETRY_TOPIC, EVENTS_TOPIC):
+            if message.topic not in _FRAME_TOPICS and message.topic != EVENTS_TOPIC:
                 continue
             if math.isinf(self.speed):
                 await self._keep_pace_with_readers(sink)
@@ -118,7 +151,7 @@ class ReplayTransport(Transport):
                 if delay > 0:
                     await self._sleep(delay)
             received_us = message.log_time_ns // 1000
-            if message.topic == TELEMETRY_TOPIC:
+            if message.topic in _FRAME_TOPICS:
                 sink.on_telemetry(message.data, received_us)
             else:
                 sink.on_event(message.data, received_us)

@@ -58,6 +58,7 @@ def test_a_walk_records_exactly_the_bytes_the_robot_received(walked: tuple[Path,
     assert all(log > 1_600_000_000 * 10**9 for log in log_times)  # wall-clock ns
     about = metadata(path)
     assert about["asimov"]["source"] == "sim" and about["asimov"]["asimov_version"]
+    assert about["asimov"]["protocol"] == "cloud"
     assert about["sim"]["telemetry_hz"] == "50.0"
 
 
@@ -116,6 +117,7 @@ def test_record_writes_a_file_until_its_duration(run: Run, tmp_path: Path) -> No
     assert summary["events"] == len(topics.get("events", []))
     assert summary["commands"] == 0 and "commands" not in topics
     assert summary["bytes"] == path.stat().st_size and summary["ended_by"] == "duration"
+    assert summary["protocol"] == "cloud"
 
 
 def test_an_existing_file_is_kept_and_nothing_is_sent(

@@ -3,9 +3,10 @@
 `tests/foxglove/read_recording.mjs` opens a recording with McapIndexedReader (how
 Foxglove opens a local file: footer, summary and indexes), reads it again with
 McapStreamReader, and decodes every message with protobufjs from the schema's
-FileDescriptorSet. These tests record with the real CLI and hold what Node found
-against the Python `mcap` reader and the maker's own classes
-(`asimov_protocol.v1.edge_cloud_pb2`).
+FileDescriptorSet. These tests record with the real CLI (an SDK-protocol file: with
+the Recorder) and hold what Node found against the Python `mcap` reader and the
+maker's own classes (`asimov_protocol.v1.edge_cloud_pb2`, `asimov_state_pb2`,
+`asimov_command_pb2`).
 
 Needs `node` and `npm ci --prefix tests/foxglove` (scripts/test does both). Without
 them the tests skip, except under CI=true, where they fail.
@@ -192,7 +193,7 @@ def test_a_walk_recording_opens_in_foxglove_and_decodes_as_the_makers_classes(
             assert channel["schemaName"] == SCHEMA_NAMES[topic]
         assert {m["name"] for m in reader["metadata"]} == {"asimov", "sim"}
         asimov = next(m["metadata"] for m in reader["metadata"] if m["name"] == "asimov")
-        assert asimov["source"] == "sim"
+        assert asimov["source"] == "sim" and asimov["protocol"] == "cloud"
     assert stream["complete"] and stream["error"] is None and stream["bytesRemaining"] == 0
     assert found["decodeErrors"] == []
 
@@ -223,6 +224,66 @@ def test_a_walk_recording_opens_in_foxglove_and_decodes_as_the_makers_classes(
     )
     assert commands[0]["message"]["velocity"]["vx"] == _float32(0.2)
     assert commands[-1]["message"]["velocity"] == {"vx": 0, "vy": 0, "vyaw": 0}
+
+
+def test_an_sdk_recording_opens_in_foxglove_and_decodes_as_the_makers_classes(
+    node: str, tmp_path: Path
+) -> None:
+    """RobotState and RobotCommand, whose schemas import nanopb.proto and descriptor.proto."""
+    from asimov_protocol.v1 import asimov_command_pb2, asimov_state_pb2
+
+    from asimov_cli.recording.format import SDK_SCHEMA_NAMES, STATE_TOPIC
+    from asimov_cli.recording.writer import Recorder
+    from asimov_cli.wire import codec, robot_io
+    from asimov_cli.wire.protocols import WireProtocol
+
+    t0 = 1_700_000_000_000_000
+    path = tmp_path / "sdk.mcap"
+    recorder = Recorder.create(path, protocol=WireProtocol.SDK)
+    for i in range(1, 6):
+        state = asimov_state_pb2.RobotState(
+            timestamp_us=t0 + i * 100_000,
+            sequence=i,
+            current_mode=1,
+            joint_pos=[0.1 * i] * JOINTS,
+            base_quat=[1.0, 0.0, 0.0, 0.0],
+            protocol_version=1,
+            firmware_epoch_id=7,
+        )
+        state.battery.soc_percent = 80.5
+        state.can_health.add(frames_sent=10 * i, errors=1)
+        state.active_alerts.add(id=27, severity=1)
+        recorder.on_telemetry(state.SerializeToString(), t0 + i * 100_000 + 5, state)
+    encoder = robot_io.RobotCommandEncoder(lambda: t0 + 333)
+    for body in (codec.velocity(vx=0.2), codec.mode("STAND")):
+        command = encoder.command(body, 7)
+        recorder.on_command(command.SerializeToString(), t0 + 400, command)
+    recorder.add_metadata("asimov", {"source": "sim", "protocol": "sdk"})
+    recorder.finish()
+
+    status, found, stderr = read_with_foxglove(node, path)
+    assert status == 0, stderr
+    assert found["decodeErrors"] == []
+    for reader in (found["indexed"], found["stream"]):
+        assert {c["topic"]: c["schemaName"] for c in reader["channels"]} == SDK_SCHEMA_NAMES
+        assert reader["metadata"] == [
+            {"name": "asimov", "metadata": {"source": "sim", "protocol": "sdk"}}
+        ]
+    makers: dict[str, type[Message]] = {
+        STATE_TOPIC: asimov_state_pb2.RobotState,
+        COMMANDS_TOPIC: asimov_command_pb2.RobotCommand,
+    }
+    python = _python_messages(path)
+    assert Counter(topic for topic, _ in python) == {STATE_TOPIC: 5, COMMANDS_TOPIC: 2}
+    for reader in (found["indexed"], found["stream"]):
+        keyed = _by_key(reader["messages"])
+        assert set(keyed) == set(python)
+        for key, (_log, publish_time, payload) in python.items():
+            decoded = keyed[key]["message"]
+            assert decoded == _as_protobufjs(makers[key[0]].FromString(payload))
+            assert keyed[key]["publishTime"] == str(publish_time) == decoded["timestamp_us"] + "000"
+    first = _by_key(found["indexed"]["messages"])[(STATE_TOPIC, 1)]["message"]
+    assert first["current_mode"] == "CONTROL_MODE_STAND" and first["battery"]["soc_percent"] == 80.5
 
 
 def _chunk_records(data: bytes) -> list[tuple[int, int]]:
