@@ -364,8 +364,11 @@ def validate_connection(options: ConnectionOptions) -> None:
             f"no credentials for {options.url}: pass --token (LIVEKIT_TOKEN), "
             "or --api-key and --api-secret (LIVEKIT_API_KEY, LIVEKIT_API_SECRET) with --room"
         )
-    if not options.room:
-        raise UsageError("minting a token needs a room: pass --room (ASIMOV_ROOM)")
+    if not options.room and not options.robot:
+        raise UsageError(
+            "minting a token needs a room: pass --room (ASIMOV_ROOM), or --robot to find "
+            "the robot's room (the key then needs the roomList grant)"
+        )
 
 
 def _or(value: float | None, default: float) -> float:

@@ -25,6 +25,7 @@ from asimov_cli.commands import (
     output,
     play_trajectory,
     record,
+    robots,
     sim,
     stand,
     stats,
@@ -97,6 +98,7 @@ for verb in (
     play_trajectory,
     record,
     sim,
+    robots,
 ):
     verb.register(app)
 
@@ -126,6 +128,8 @@ def root(
     replay: options.Replay = None,
     replay_speed: options.ReplaySpeed = None,
     loop: options.Loop = False,
+    protocol: options.ProtocolChoice = None,
+    allow_version_skew: options.AllowVersionSkew = False,
     verbose: Annotated[
         int,
         typer.Option(
@@ -167,6 +171,8 @@ def root(
         replay_speed=replay_speed,
         replay_loop=loop,
         record=record,
+        protocol=protocol,
+        allow_version_skew=allow_version_skew,
     )
     try:
         resolved = options.build_connection_options(flags)

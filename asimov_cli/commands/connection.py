@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 from asimov_cli.config import ConnectionOptions, validate_connection
 from asimov_cli.session.errors import UsageError
+from asimov_cli.wire.protocols import WireProtocol
 
 if TYPE_CHECKING:
     from asimov_cli.recording.writer import Recorder
@@ -81,9 +82,12 @@ async def _transport(
         from asimov_cli.sim import SimRobot, SimRunner
         from asimov_cli.transports.inprocess import InProcessLink
 
-        config = sim_config(options.sim_settings)
-        link = InProcessLink()
+        config = _with_protocol(sim_config(options.sim_settings), options)
+        sdk = config.protocol is WireProtocol.SDK
+        link = InProcessLink(config.protocol, commands_track=sdk and config.commands_track)
         robot = SimRobot(config)
+        if sdk:
+            link.system_info = robot.system_info
         for observe in SIM_OBSERVERS:
             observe(robot)
         await stack.enter_async_context(SimRunner(robot, link.robot))
@@ -95,8 +99,9 @@ async def _transport(
     assert options.url is not None  # validate_connection checked it
     token = options.token
     if not token:
-        assert options.api_key and options.api_secret and options.room
-        token = mint_token(options.api_key, options.api_secret, options.room, default_identity())
+        assert options.api_key and options.api_secret
+        room = options.room or await find_room(options)
+        token = mint_token(options.api_key, options.api_secret, room, default_identity())
     transport = LiveKitTransport(
         options.url,
         token,
@@ -107,6 +112,35 @@ async def _transport(
         protocol=options.protocol,
     )
     return transport, None
+
+
+async def find_room(options: ConnectionOptions) -> str:
+    """The room `--robot` is in, asked of the server (the key needs roomList): `--robot` alone.
+
+    RobotNotFound (exit 3) when it is in none; UsageError when it is in several.
+    """
+    from asimov_cli.session.errors import RobotNotFound
+    from asimov_cli.transports.livekit_rooms import ServerAccess, list_room_participants
+
+    assert options.url is not None and options.robot is not None
+    access = ServerAccess(
+        options.url, options.api_key, options.api_secret, timeout_s=options.connect_timeout
+    )
+    listed = await list_room_participants(access)
+    rooms = [
+        entry.room
+        for entry in listed
+        if any(p.identity == options.robot for p in entry.participants)
+    ]
+    if not rooms:
+        raise RobotNotFound(
+            f"robot {options.robot} is in none of the {len(listed)} rooms at {options.url}"
+        )
+    if len(rooms) > 1:
+        raise UsageError(
+            f"robot {options.robot} is in {len(rooms)} rooms ({', '.join(rooms)}): pass --room"
+        )
+    return rooms[0]
 
 
 def _check_protocol(options: ConnectionOptions, transport: Transport) -> None:
@@ -121,6 +155,19 @@ def _check_protocol(options: ConnectionOptions, transport: Transport) -> None:
             f"{transport.description} speaks the {transport.protocol} protocol, not {wanted} "
             "as --protocol says; nothing was sent"
         )
+
+
+def _with_protocol(config: SimConfig, options: ConnectionOptions) -> SimConfig:
+    """`config` speaking `--protocol` when given; UsageError when --sim-set says otherwise."""
+    wanted = options.protocol
+    if wanted is None or wanted is config.protocol:
+        return config
+    if any(s.partition("=")[0].strip() == "protocol" for s in options.sim_settings):
+        raise UsageError(
+            f"--protocol {wanted} but --sim-set protocol={config.protocol}: "
+            "the simulated robot speaks one of them"
+        )
+    return dataclasses.replace(config, protocol=wanted)
 
 
 def _recorder(path: str) -> Recorder:

@@ -287,3 +287,40 @@ def test_a_malformed_profile_file_is_refused(tmp_path: Path, text: str, message:
     path.write_text(text)
     with pytest.raises(UsageError, match=message):
         load_profile_file(path)
+
+
+# ---------------------------------------------------------------- protocol
+def test_protocol_flag_beats_environment_beats_profile_and_auto_is_none() -> None:
+    lab = profiles(lab={"protocol": "cloud"})
+    env = {"ASIMOV_PROTOCOL": "sdk"}
+    assert resolve(ConnectionFlags(profile="lab", protocol="cloud"), env, lab).protocol == "cloud"
+    assert resolve(ConnectionFlags(profile="lab"), env, lab).protocol == "sdk"
+    assert resolve(ConnectionFlags(profile="lab"), {}, lab).protocol == "cloud"
+    assert resolve(ConnectionFlags(), {}, None).protocol is None
+    assert resolve(ConnectionFlags(protocol="AUTO"), env, None).protocol is None
+
+
+def test_the_simulator_and_a_replay_take_the_protocol_flag_only() -> None:
+    env = {"ASIMOV_PROTOCOL": "sdk"}
+    assert resolve(ConnectionFlags(sim=True), env, None).protocol is None
+    assert resolve(ConnectionFlags(sim=True, protocol="sdk"), {}, None).protocol == "sdk"
+    assert resolve(ConnectionFlags(replay="x.mcap"), env, None).protocol is None
+
+
+@pytest.mark.parametrize("bad", ["edge", "", "sdk2"])
+def test_an_unknown_protocol_is_a_usage_error(bad: str) -> None:
+    with pytest.raises(UsageError, match=r"^--protocol must be one of auto, cloud, sdk"):
+        resolve(ConnectionFlags(protocol=bad or " "), {}, None)
+    wanted = r"profiles\.lab\.protocol must be one of auto, cloud, sdk"
+    with pytest.raises(UsageError, match=wanted):
+        profiles(lab={"protocol": bad})
+
+
+def test_allow_version_skew_is_carried_through() -> None:
+    assert resolve(ConnectionFlags(sim=True, allow_version_skew=True), {}, None).allow_version_skew
+    assert not resolve(ConnectionFlags(sim=True), {}, None).allow_version_skew
+
+
+def test_a_robot_identity_alone_can_stand_in_for_the_room() -> None:
+    # The room is then looked up through the server API (connection.find_room).
+    validate_connection(ConnectionOptions(url="wss://x", api_key="k", api_secret="s", robot="r"))
