@@ -86,6 +86,7 @@ async def plan_from_robot(
             "targets in DAMP (--from-damp cannot help): run `asimov stand` first; nothing was sent"
         )
     check_start(frame.mode, options.from_damp)
+    session.check_commandable()
     pose = list(frame.message.joint_pos)
     if len(pose) != JOINT_COUNT:
         raise LinkError(

@@ -114,6 +114,7 @@ async def walk(
     result.protocol = str(session.protocol)
     frame = await session.wait_for_telemetry(wait_s)
     refuse_damp(frame.mode, "any velocity")
+    session.check_commandable()
     guard = MotionGuard(session)
     period = 1.0 / rate_hz
     sent = SendLog(session, on_send, duration_s)

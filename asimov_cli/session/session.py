@@ -302,6 +302,17 @@ class RobotSession:
         self._sent(command, payload, command)
         return command
 
+    def check_commandable(self) -> None:
+        """VersionSkew (exit 3) when the robot's latest state says commands must not go to it.
+
+        A motion checks this before it starts, so a skewed robot gets nothing at all
+        (not even the zero a started motion ends with). Only an SDK robot reports
+        its protocol version; before its first state there is nothing to check.
+        """
+        state = self.state_watch.latest
+        if self.protocol is WireProtocol.SDK and state is not None:
+            sdk.check_version(state, self.allow_version_skew)
+
     async def _send_robot_command(self, body: codec.CommandBody) -> pb.CloudCommand:
         """Send `body` as a RobotCommand; the CloudCommand returned names it and its sequence.
 
