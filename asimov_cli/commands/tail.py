@@ -211,7 +211,7 @@ async def _follow_telemetry(
     async with open_session(options) as session:
         stream = session.telemetry()
         if not as_json:
-            note_protocol(session)
+            emit = _noting_protocol(session, emit)
         gaps = Gaps(session.lost_after, gap_timeout)
         notice = Undecodable(session.telemetry_stats, "telemetry")
         ended = lambda: session.source_ended  # noqa: E731
@@ -251,13 +251,26 @@ def refuse_sdk_events(session: RobotSession) -> None:
         )
 
 
-def note_protocol(session: RobotSession) -> None:
-    """One dim line on stderr: which robot, and which protocol it speaks."""
+def _noting_protocol(
+    session: RobotSession, emit: Callable[[TelemetryFrame], None]
+) -> Callable[[TelemetryFrame], None]:
+    """`emit`, after one dim line on stderr before the first frame: the robot and its protocol."""
     from asimov_cli.commands.output import stderr_console
     from asimov_cli.model.text import escape_control
 
-    where = escape_control(session.transport.description)
-    stderr_console().print(Text(f"{where}: {session.protocol} protocol", style="dim"))
+    first = True
+
+    def noted(frame: TelemetryFrame) -> None:
+        nonlocal first
+        if first:
+            first = False
+            where = escape_control(session.transport.description)
+            console = stderr_console()
+            console.print(Text(f"{where}: {frame.protocol} protocol", style="dim"))
+            console.file.flush()
+        emit(frame)
+
+    return noted
 
 
 # ----------------------------------------------------------------- output

@@ -171,6 +171,10 @@ class LiveKitTransport(Transport):
             for participant in room.remote_participants.values():
                 self._on_participant_connected(participant)
             await self._discover()
+            if self.commands_track:
+                # Published now, not on the first setpoint: the robot needs a moment to
+                # subscribe, and frames pushed before it has are lost.
+                await self._publish_commands_track()
         except BaseException:
             await self.close()
             raise
@@ -250,18 +254,11 @@ class LiveKitTransport(Transport):
         cannot be published, or is no longer, falls back to the reliable path
         (and is published again next time).
         """
-        room = self._room
-        if room is None or not room.isconnected():
-            return False
         track = self._commands_track
         if track is None or not track.is_published():
-            try:
-                async with asyncio.timeout(self.connect_timeout):
-                    track = await room.local_participant.publish_data_track(name=COMMANDS_TOPIC)
-            except (TimeoutError, PublishDataTrackError) as exc:
-                log.warning("cannot publish the lossy commands track: %s", exc)
+            track = await self._publish_commands_track()
+            if track is None:
                 return False
-            self._commands_track = track
         try:
             track.try_push(rtc.DataTrackFrame(payload=bytes(payload)))
         except rtc.PushFrameError as exc:
@@ -270,6 +267,20 @@ class LiveKitTransport(Transport):
             log.warning("lossy commands track push failed: %s", exc)
             return False
         return True
+
+    async def _publish_commands_track(self) -> rtc.LocalDataTrack | None:
+        """Publish the lossy `commands` data track; None (and a warning) when it cannot be."""
+        room = self._room
+        if room is None or not room.isconnected():
+            return None
+        try:
+            async with asyncio.timeout(self.connect_timeout):
+                track = await room.local_participant.publish_data_track(name=COMMANDS_TOPIC)
+        except (TimeoutError, PublishDataTrackError) as exc:
+            log.warning("cannot publish the lossy commands track: %s", exc)
+            return None
+        self._commands_track = track
+        return track
 
     async def send_notice(self, topic: str, payload: bytes) -> bool:
         """Publish a reliable notice to everyone in the room (the robot ignores its topic)."""

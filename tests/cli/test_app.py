@@ -153,7 +153,7 @@ def test_sim_does_not_read_the_profile_file(run: Run, clean_env: Path) -> None:
     _write_profiles(clean_env, '[profiles.lab]\napi_secret = "s"\n', 0o644)
     result = run(*FAST, "tail", "telemetry", "--once", env={"ASIMOV_PROFILE": "lab"})
     assert result.exit_code == 0, result.stderr
-    assert result.stderr == ""
+    assert result.stderr == "the built-in simulated robot: cloud protocol\n"  # no profile warning
 
 
 def test_ctrl_c_ends_a_tail_with_130_and_no_traceback() -> None:

@@ -91,9 +91,7 @@ def test_no_first_frame_is_not_reached(run: Run) -> None:
         *FAST, "--sim-set", "stop_telemetry_after_s=0", "tail", "telemetry", "--timeout", "0.5"
     )
     assert result.exit_code == 3
-    assert result.stderr == (
-        "the built-in simulated robot: cloud protocol\nasimov: error: no telemetry within 0.5 s\n"
-    )
+    assert result.stderr == "asimov: error: no telemetry within 0.5 s\n"
 
 
 def test_telemetry_stopping_mid_stream_warns_then_gives_up(run: Run) -> None:
