@@ -29,6 +29,7 @@ from asimov_cli.model.link_stats import LinkStats
 from asimov_cli.model.state import TelemetryFrame
 from asimov_cli.session.errors import AsimovError, LinkError, NotReached
 from asimov_cli.session.session import RobotSession
+from asimov_cli.wire import robot_io
 from asimov_cli.wire import robot_io_pb2 as io
 from asimov_cli.wire.jsonify import dumps_line, message_dict
 
@@ -182,8 +183,8 @@ def state_tables(frame: TelemetryFrame, info: dict[str, str] | None, error: str 
     rows.append(("mode", Text(str(frame.mode))))
     if state.eol_mode:
         rows.append(("EOL", Text("factory end-of-line test mode", style="bold red")))
-    if state.HasField("battery"):
-        b = state.battery
+    b = robot_io.battery_of(state)
+    if b is not None:
         flags = (
             Text(f", protection flags {b.protection_flags:#x}", style="bold red")
             if b.protection_flags

@@ -23,6 +23,7 @@ from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import EventFrame, TelemetryFrame
 from asimov_cli.model.text import escape_control
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io
 
 _MODE_STYLE = {
     RobotMode.DAMP: "yellow",
@@ -49,8 +50,8 @@ class TelemetryView:
         state = frame.state
         if state is None:
             text.append(f"  fw_age {message.fw_age_ms}ms")
-        elif state.HasField("battery"):  # the SDK protocol: no firmware age, a battery instead
-            battery = state.battery
+        elif (battery := robot_io.battery_of(state)) is not None:
+            # The SDK protocol: no firmware age, a battery instead.
             text.append(f"  batt {battery.soc_percent:.0f}% {battery.voltage_v:.1f}V")
         previous, self._previous = self._previous, frame
         if previous is not None:

@@ -127,6 +127,20 @@ def is_zero_velocity(cmd: io.RobotCommand) -> bool:
     return cmd.policy.vx == 0.0 and cmd.policy.vy == 0.0 and cmd.policy.vyaw == 0.0
 
 
+def battery_of(state: io.RobotState) -> io.BatteryState | None:
+    """The state's battery, or None when it reports none.
+
+    A firmware without a battery management system leaves the field absent or
+    all zero; both mean "not reported", never a 0 V pack.
+    """
+    if not state.HasField("battery"):
+        return None
+    b = state.battery
+    if not (b.voltage_v or b.current_a or b.soc_percent or b.max_cell_temp_c or b.protection_flags):
+        return None
+    return b
+
+
 def decode_state(payload: bytes, stats: codec.DecodeStats) -> io.RobotState | None:
     """Parse one RobotState frame; None (and a count in `stats`) when it cannot be read."""
     message = io.RobotState()

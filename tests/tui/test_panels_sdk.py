@@ -77,3 +77,13 @@ async def test_a_skewed_protocol_version_is_red_and_fw_age_is_not_made_up() -> N
     assert "sdk v2" in text.plain and "red" in style_of(text, "sdk v2")
     link = await shown(LinkPanel(), board, 0.5)
     assert "n/a (sdk protocol)" in link.plain
+
+
+async def test_an_all_zero_battery_is_not_a_flat_one() -> None:
+    board = Board()
+    frame = state_frame(1, 0.0)
+    assert frame.state is not None
+    frame.state.battery.SetInParent()  # present but all zero: no BMS fitted
+    board.add_telemetry(frame)
+    text = await shown(DiagnosticsPanel(), board, 0.5)
+    assert "not reported" in text.plain and "0% " not in text.plain

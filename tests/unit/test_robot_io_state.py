@@ -203,3 +203,16 @@ def test_last_cmd_sequence_becomes_applied_cmd_seq(last: int) -> None:
 def test_no_last_cmd_sequence_is_no_applied_cmd() -> None:
     telemetry = robot_io.state_as_telemetry(io.RobotState(sequence=3))
     assert not telemetry.HasField("applied_cmd")
+
+
+# ------------------------------------------------------------------ battery_of
+def test_a_battery_absent_or_all_zero_is_not_reported() -> None:
+    assert robot_io.battery_of(io.RobotState()) is None
+    zero = io.RobotState()
+    zero.battery.SetInParent()  # present, every field 0: no BMS fitted
+    assert robot_io.battery_of(zero) is None
+    for field in ("voltage_v", "current_a", "soc_percent", "max_cell_temp_c", "protection_flags"):
+        state = io.RobotState()
+        setattr(state.battery, field, 1)
+        battery = robot_io.battery_of(state)
+        assert battery is not None and getattr(battery, field) == 1

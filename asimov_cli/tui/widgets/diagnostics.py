@@ -18,6 +18,7 @@ from asimov_cli.tui.widgets.panel import (
     safe,
 )
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire import robot_io
 from asimov_cli.wire import robot_io_pb2 as io
 
 MAX_BUSES_SHOWN = 8
@@ -138,8 +139,8 @@ class DiagnosticsPanel(BoardPanel):
         )
         _buses(list(state.can_health), out)
         _label(out, "batt")
-        if state.HasField("battery"):
-            battery = state.battery
+        battery = robot_io.battery_of(state)
+        if battery is not None:
             out.append_text(number(battery.soc_percent, 5, 0, pad=False))
             out.append("% ")
             out.append_text(number(battery.voltage_v, 6, 1, pad=False))
