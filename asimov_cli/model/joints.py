@@ -102,6 +102,23 @@ def ankle_pitch_roll(a: float, b: float) -> tuple[float, float]:
     return (a - b) / (2 * ANKLE_PITCH_GAIN), -(a + b) / (2 * ANKLE_ROLL_GAIN)
 
 
+def firmware_space(positions: Sequence[float]) -> list[float]:
+    """25 positions with each ankle's motors A/B turned into the pitch/roll the SDK protocol's
+    firmware reads at those entries (4/5, 10/11) of a trajectory command."""
+    firmware = list(positions)
+    for a, b in ANKLE_PAIRS:
+        firmware[a], firmware[b] = ankle_pitch_roll(positions[a], positions[b])
+    return firmware
+
+
+def motor_space(positions: Sequence[float]) -> list[float]:
+    """The inverse of `firmware_space`: each ankle's pitch/roll entries turned into motors A/B."""
+    motors = list(positions)
+    for a, b in ANKLE_PAIRS:
+        motors[a], motors[b] = ankle_motors(positions[a], positions[b])
+    return motors
+
+
 # The widest motor travel the pitch and roll ranges allow: |A|, |B| <= 0.787.
 _MOTOR = ANKLE_PITCH_GAIN * ANKLE_PITCH_LIMIT.high + ANKLE_ROLL_GAIN * ANKLE_ROLL_LIMIT.high
 _ANKLE_MOTOR = JointLimit(-round(_MOTOR, 6), round(_MOTOR, 6))

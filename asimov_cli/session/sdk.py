@@ -18,12 +18,10 @@ from dataclasses import dataclass
 
 from asimov_cli.model.joints import (
     ANKLE_PAIRS,
-    ANKLE_PITCH_LIMIT,
-    ANKLE_ROLL_LIMIT,
-    JointLimitError,
-    ankle_motors,
-    ankle_name,
-    ankle_pitch_roll,
+    JOINT_NAMES,
+    check_named_positions,
+    firmware_space,
+    motor_space,
 )
 from asimov_cli.session.errors import LinkError, NotReached
 from asimov_cli.wire import codec, robot_io
@@ -98,31 +96,16 @@ def check_version(state: io.RobotState, allow_skew: bool) -> None:
 def to_firmware_positions(positions: list[float]) -> list[float]:
     """Motor-space positions with each ankle's A/B replaced by the pitch/roll the firmware reads.
 
-    JointLimitError when an ankle's pitch or roll is outside its published limit.
+    JointLimitError when an ankle's motors, pitch or roll are outside their published limits.
     """
-    out = list(positions)
-    for pair in ANKLE_PAIRS:
-        a_index, b_index = pair
-        pitch, roll = ankle_pitch_roll(out[a_index], out[b_index])
-        for axis, value, limit in (
-            ("pitch", pitch, ANKLE_PITCH_LIMIT),
-            ("roll", roll, ANKLE_ROLL_LIMIT),
-        ):
-            if not limit.contains(value):
-                raise JointLimitError(
-                    f"{ankle_name(pair)} {axis}={value:.3f} rad is outside its limit "
-                    f"{limit.describe()}"
-                )
-        out[a_index], out[b_index] = pitch, roll
-    return out
+    ankles = {JOINT_NAMES[i]: positions[i] for pair in ANKLE_PAIRS for i in pair}
+    check_named_positions(ankles)
+    return firmware_space(positions)
 
 
 def from_firmware_positions(positions: list[float]) -> list[float]:
     """The inverse of `to_firmware_positions`: pitch/roll at the ankle entries back to motors."""
-    out = list(positions)
-    for a_index, b_index in ANKLE_PAIRS:
-        out[a_index], out[b_index] = ankle_motors(out[a_index], out[b_index])
-    return out
+    return motor_space(positions)
 
 
 def firmware_body(body: codec.CommandBody) -> robot_io.Body:

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.sim.config import POLICY_HZ, UINT32_MAX, UINT64_MAX
+from asimov_cli.wire import robot_io
 from asimov_cli.wire import robot_io_pb2 as io
 
 if TYPE_CHECKING:
@@ -120,13 +121,5 @@ class StateBuilder:
             ),
             firmware_epoch_id=self.firmware_epoch_id,
         )
-        for alert in telemetry.active_alerts:
-            state.active_alerts.add(
-                id=alert.id,
-                severity=alert.severity,
-                value=alert.value,
-                threshold=alert.threshold,
-                first_set_us=alert.first_set_us,
-                source_id=alert.source_id,
-            )
+        robot_io.copy_alerts(telemetry.active_alerts, state.active_alerts)
         return state

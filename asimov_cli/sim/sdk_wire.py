@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from google.protobuf.message import Message
 from google.protobuf.unknown_fields import UnknownFieldSet
 
-from asimov_cli.model.joints import ANKLE_PAIRS, JOINT_COUNT, ankle_motors, ankle_pitch_roll
+from asimov_cli.model.joints import JOINT_COUNT, firmware_space, motor_space
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -152,19 +152,3 @@ def _driven_targets(target: io.AllTrajectory, measured: Sequence[float]) -> list
         if kp <= 0:
             positions[index] = here[index]
     return motor_space(positions)
-
-
-def motor_space(positions: Sequence[float]) -> list[float]:
-    """25 positions with the ankle entries read as pitch/roll turned into motors A/B."""
-    motors = list(positions)
-    for a, b in ANKLE_PAIRS:
-        motors[a], motors[b] = ankle_motors(positions[a], positions[b])
-    return motors
-
-
-def firmware_space(positions: Sequence[float]) -> list[float]:
-    """25 positions with the ankle motors A/B turned into the pitch/roll the firmware reads."""
-    firmware = list(positions)
-    for a, b in ANKLE_PAIRS:
-        firmware[a], firmware[b] = ankle_pitch_roll(positions[a], positions[b])
-    return firmware

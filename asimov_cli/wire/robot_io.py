@@ -19,7 +19,9 @@ joint model). Nothing here does I/O.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+
+from google.protobuf.internal.containers import RepeatedCompositeFieldContainer
 
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -127,6 +129,17 @@ def is_zero_velocity(cmd: io.RobotCommand) -> bool:
     return cmd.policy.vx == 0.0 and cmd.policy.vy == 0.0 and cmd.policy.vyaw == 0.0
 
 
+def copy_alerts(
+    alerts: Iterable[pb.FirmwareAlert | io.Alert],
+    into: RepeatedCompositeFieldContainer[pb.FirmwareAlert]
+    | RepeatedCompositeFieldContainer[io.Alert],
+) -> None:
+    """Append `alerts` to `into`, across the protocols: FirmwareAlert and Alert are one
+    message on the wire (the same six fields and numbers), so each is copied by its bytes."""
+    for alert in alerts:
+        into.add().MergeFromString(alert.SerializeToString())
+
+
 def battery_of(state: io.RobotState) -> io.BatteryState | None:
     """The state's battery, or None when it reports none.
 
@@ -186,15 +199,7 @@ def state_as_telemetry(state: io.RobotState) -> pb.EdgeTelemetry:
         error_flags=state.error_flags,
         alert_count=len(state.active_alerts),
     )
-    for alert in state.active_alerts:
-        telemetry.active_alerts.add(
-            id=alert.id,
-            severity=alert.severity,
-            value=alert.value,
-            threshold=alert.threshold,
-            first_set_us=alert.first_set_us,
-            source_id=alert.source_id,
-        )
+    copy_alerts(state.active_alerts, telemetry.active_alerts)
     if state.last_cmd_sequence:
         telemetry.applied_cmd.seq = state.last_cmd_sequence
     return telemetry

@@ -18,12 +18,11 @@ from google.protobuf.message import DecodeError
 
 from asimov_cli import __version__
 from asimov_cli.model.alerts import DAMP_LATCHED_FLAG
-from asimov_cli.model.joints import ANKLE_PAIRS, JOINT_INDEX
+from asimov_cli.model.joints import ANKLE_PAIRS, JOINT_INDEX, firmware_space
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.sim import ReceivedCommand, SimConfig, SimRobot, SimRunner
 from asimov_cli.sim.gait import STAND_POSE
 from asimov_cli.sim.record import LOSSY
-from asimov_cli.sim.sdk_wire import firmware_space
 from asimov_cli.transports.inprocess import InProcessLink
 from asimov_cli.wire.protocols import WireProtocol
 
