@@ -183,8 +183,8 @@ ProtocolChoice = Annotated[
     str | None,
     typer.Option(
         "--protocol",
-        metavar="auto|cloud|sdk",
-        help="The robot's protocol; auto: from its data track (telemetry: cloud, state: sdk). "
+        metavar="NAME",
+        help="The robot's protocol: auto (its data track says), cloud or sdk. "
         "(env: ASIMOV_PROTOCOL)",
         rich_help_panel=CONNECTION,
     ),
@@ -193,7 +193,7 @@ AllowVersionSkew = Annotated[
     bool,
     typer.Option(
         "--allow-version-skew",
-        help="Command an sdk robot that reports another protocol_version.",
+        help="Command an sdk robot reporting another protocol_version.",
         rich_help_panel=CONNECTION,
     ),
 ]

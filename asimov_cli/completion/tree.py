@@ -273,8 +273,8 @@ ROOT: Node = {
             'multiple': False,
             'hidden': False,
             'callback': False,
-            'zsh_help': "The robot''s protocol; auto\\\\: from its data track (telemetry\\\\: cloud, state\\\\: sdk). (env\\\\: ASIMOV_PROTOCOL)",
-            'fish_help': "The robot's protocol; auto: from its data track (telemetry: cloud, state: sdk). (env: ASIMOV_PROTOCOL)",
+            'zsh_help': "The robot''s protocol\\\\: auto (its data track says), cloud or sdk. (env\\\\: ASIMOV_PROTOCOL)",
+            'fish_help': "The robot's protocol: auto (its data track says), cloud or sdk. (env: ASIMOV_PROTOCOL)",
             'complete': {'kind': 'none'},
         },
         {
@@ -288,8 +288,8 @@ ROOT: Node = {
             'multiple': False,
             'hidden': False,
             'callback': False,
-            'zsh_help': 'Command an sdk robot that reports another protocol_version.',
-            'fish_help': 'Command an sdk robot that reports another protocol_version.',
+            'zsh_help': 'Command an sdk robot reporting another protocol_version.',
+            'fish_help': 'Command an sdk robot reporting another protocol_version.',
             'complete': {'kind': 'none'},
         },
         {
