@@ -9,7 +9,10 @@ addressed to the robot alone. An SDK robot whose participant attribute
 `asimov.commands_track` is "1" also takes streamed setpoints on a lossy data
 track `commands` that this client publishes (`send_command(..., lossy=True)`).
 With `protocol` given, only a robot on that protocol is taken: one found on
-the other is refused, so one protocol's bytes never reach the other's robot.
+the other (and not announcing the wanted track too within half a second) is
+refused, so one protocol's bytes never reach the other's robot. Without it,
+a robot that publishes the other protocol's track too, once found, ends the
+link: this session's bytes may be the wrong ones.
 
 The robot is the participant that publishes such a data track, or
 the one named by `robot_identity`. When it leaves, the transport waits
@@ -54,6 +57,8 @@ from asimov_cli.wire.protocols import (
 )
 
 SYSTEM_INFO_TIMEOUT_S = 5.0
+OTHER_TRACK_GRACE_S = 0.5
+"""How long a robot found on the other protocol's track has to announce the wanted one too."""
 
 log = logging.getLogger(__name__)
 
@@ -93,6 +98,7 @@ class LiveKitTransport(Transport):
         self._drains: set[asyncio.Task[None]] = set()
         self._protocol: WireProtocol | None = None
         self._refused: AsimovError | None = None  # a robot on the other protocol than --protocol
+        self._refusal_timer: asyncio.TimerHandle | None = None
         self._commands_track: rtc.LocalDataTrack | None = None
 
     @property
@@ -203,6 +209,9 @@ class LiveKitTransport(Transport):
     async def close(self) -> None:
         self._closing = True
         self._cancel_rejoin_timer()
+        if self._refusal_timer is not None:
+            self._refusal_timer.cancel()
+            self._refusal_timer = None
         for drain in list(self._drains):
             drain.cancel()
         reader, self._reader = self._reader, None
@@ -339,22 +348,30 @@ class LiveKitTransport(Transport):
             return
         wanted = self.wanted_protocol
         if wanted is not None and protocol is not wanted:
-            if self._found.is_set():
-                return
-            self._refused = UsageError(
-                f"robot {publisher} speaks the {protocol} protocol (it publishes "
-                f"{track.info.name!r}), not {wanted} as --protocol says; nothing was sent"
-            )
-            self._found.set()  # discovery raises it
+            if not self._found.is_set() and self._refusal_timer is None:
+                # Refused unless its `wanted` track is announced too, just after this one.
+                refusal = UsageError(
+                    f"robot {publisher} speaks the {protocol} protocol (it publishes "
+                    f"{track.info.name!r}), not {wanted} as --protocol says; nothing was sent"
+                )
+                loop = asyncio.get_running_loop()
+                self._refusal_timer = loop.call_later(OTHER_TRACK_GRACE_S, self._refuse, refusal)
             return
         if self._protocol is not None and protocol is not self._protocol:
-            log.warning(
-                "robot %s also publishes %r; keeping the %s protocol found first",
-                publisher,
-                track.info.name,
-                self._protocol,
+            # Its track now names the other protocol: this session's bytes are the wrong ones.
+            error = LinkError(
+                f"robot {publisher} now also publishes {track.info.name!r} (the {protocol} "
+                f"protocol) besides the {self._protocol} protocol's track: nothing more is "
+                "sent; pass --protocol to choose"
             )
+            self._lost = error
+            self._found.set()
+            if self._sink is not None:
+                self._sink.on_link_lost(error)
             return
+        if self._refusal_timer is not None:
+            self._refusal_timer.cancel()
+            self._refusal_timer = None
         self._robot = publisher
         self._protocol = protocol
         self._robot_present = True
@@ -363,6 +380,12 @@ class LiveKitTransport(Transport):
             self._reader.cancel()
         self._reader = asyncio.get_running_loop().create_task(self._read_telemetry(track))
         self._found.set()
+
+    def _refuse(self, refusal: AsimovError) -> None:
+        self._refusal_timer = None
+        if not self._found.is_set():
+            self._refused = refusal
+            self._found.set()  # discovery raises it
 
     def _on_data_received(self, packet: rtc.DataPacket) -> None:
         if self._sink is None:

@@ -11,19 +11,27 @@ of the same verbs are the other e2e files.
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import harness
 import pytest
 import test_cli_livekit
 from asimov_protocol.v1 import asimov_command_pb2 as maker
 from asimov_protocol.v1 import asimov_common_pb2 as common
+from asimov_protocol.v1 import asimov_state_pb2 as maker_state
+from asimov_protocol.v1 import edge_cloud_pb2 as maker_cloud
+from livekit import rtc
 from test_cli_livekit import robot
 from test_dashboard_livekit import Dashboard
 from test_motion_livekit import run_cli, summary_of
+
+from asimov_cli.transports.livekit_token import mint_token
 
 pytestmark = pytest.mark.livekit
 env = test_cli_livekit.env  # the fixture: a user's environment for this test's room
@@ -231,3 +239,53 @@ def test_the_dashboard_drives_an_sdk_robot(env: dict[str, str], tmp_path: Path) 
     assert moving and all(c.command.mode == MOVE for c in moving), dashboard.tail()
     assert commands[-1].is_zero
     well_formed(commands)
+
+
+async def test_a_participant_with_both_tracks_is_taken_only_by_name(
+    env: dict[str, str], livekit: harness.LiveKitServer, room_name: str
+) -> None:
+    """Both tracks: auto refuses to guess (the link ends), --protocol takes the named one."""
+    room = rtc.Room()
+    token = mint_token(livekit.api_key, livekit.api_secret, room_name, "two-faced")
+    await room.connect(livekit.url, token, rtc.RoomOptions(auto_subscribe=False))
+    try:
+        telemetry = await room.local_participant.publish_data_track(name="telemetry")
+        state = await room.local_participant.publish_data_track(name="state")
+
+        async def push() -> None:
+            sequence = 1
+            while True:
+                now = time.time_ns() // 1000
+                cloud = maker_cloud.EdgeTelemetry(sequence=sequence, timestamp_us=now)
+                sdk = maker_state.RobotState(
+                    sequence=sequence, timestamp_us=now, protocol_version=1
+                )
+                for track, message in ((telemetry, cloud), (state, sdk)):
+                    with contextlib.suppress(rtc.PushFrameError):
+                        track.try_push(rtc.DataTrackFrame(payload=message.SerializeToString()))
+                sequence += 1
+                await asyncio.sleep(0.05)
+
+        pushing = asyncio.create_task(push())
+        try:
+            sdk_run, cloud_run, auto_run = await asyncio.gather(
+                asyncio.to_thread(
+                    run_cli, env, "--protocol", "sdk", "tail", "telemetry", "-n", "3", "--json"
+                ),
+                asyncio.to_thread(
+                    run_cli, env, "--protocol", "cloud", "tail", "telemetry", "-n", "3", "--json"
+                ),
+                asyncio.to_thread(run_cli, env, "tail", "telemetry", "-n", "200", "--json"),
+            )
+        finally:
+            pushing.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await pushing
+    finally:
+        await room.disconnect()
+    assert sdk_run.returncode == 0, sdk_run.stderr
+    assert {json.loads(x)["protocol"] for x in sdk_run.stdout.splitlines()} == {"sdk"}
+    assert cloud_run.returncode == 0, cloud_run.stderr
+    assert {json.loads(x)["protocol"] for x in cloud_run.stdout.splitlines()} == {"cloud"}
+    assert auto_run.returncode == 1
+    assert "now also publishes" in auto_run.stderr and "pass --protocol" in auto_run.stderr
