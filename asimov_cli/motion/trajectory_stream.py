@@ -93,7 +93,9 @@ async def plan_from_robot(
             f"telemetry carries {len(pose)} joint positions, not {JOINT_COUNT}: "
             "cannot start from the measured pose"
         )
-    return plan_trajectory(keyframes, pose, options.rate_hz, options.interp, options.speed_fraction)
+    plan = plan_trajectory(keyframes, pose, options.rate_hz, options.interp, options.speed_fraction)
+    session.check_sendable(segment_request(plan, 0))  # what the robot's protocol cannot carry
+    return plan
 
 
 def segment_request(plan: TrajectoryPlan, index: int) -> pb.TrajectoryRequest:

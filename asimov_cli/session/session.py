@@ -290,10 +290,7 @@ class RobotSession:
         self._raise_if_lost()
         if self.transport.is_recording:
             raise ReadOnlySource(f"{self.transport.description} cannot take commands")
-        codec.check_command(body)
-        if isinstance(body, pb.TrajectoryRequest) and body.HasField("full"):
-            for segment in body.full.segments:
-                check_positions(segment.positions, self.joint_limits)
+        self.check_sendable(body)
         if self.protocol is WireProtocol.SDK:
             return await self._send_robot_command(body)
         command = self._encoder.envelope(body)
@@ -301,6 +298,22 @@ class RobotSession:
         await self.transport.send_command(payload)
         self._sent(command, payload, command)
         return command
+
+    def check_sendable(self, body: codec.CommandBody) -> None:
+        """Every check `send` makes of `body` itself, without sending it.
+
+        codec.CommandError for a value outside the wire's ranges or a shape the
+        robot's protocol cannot carry (the SDK protocol: one PD target, no
+        stored or upper-body-only trajectories), JointLimitError for a target
+        outside a known joint limit. A motion checks its first command so,
+        before anything is sent.
+        """
+        codec.check_command(body)
+        if isinstance(body, pb.TrajectoryRequest) and body.HasField("full"):
+            for segment in body.full.segments:
+                check_positions(segment.positions, self.joint_limits)
+        if self.protocol is WireProtocol.SDK:
+            sdk.firmware_body(body)
 
     def check_commandable(self) -> None:
         """VersionSkew (exit 3) when the robot's latest state says commands must not go to it.

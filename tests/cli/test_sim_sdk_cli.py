@@ -7,6 +7,7 @@ with the maker's classes.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from asimov_protocol.v1 import asimov_command_pb2 as maker_cmd
@@ -111,3 +112,33 @@ def test_asimov_sim_refuses_an_unknown_protocol(run: Run) -> None:
         result.stderr
         == "asimov: error: --protocol must be cloud or sdk for the robot, got 'auto'\n"
     )
+
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        ((str(EXAMPLES / "wave.json"), "--upper-only"), "no upper-body-only trajectories"),
+        (("--id", "wave"), "no stored trajectories"),
+    ],
+)
+def test_what_the_sdk_protocol_cannot_carry_is_refused_before_anything_is_sent(
+    run: Run, sim_robots: list[SimRobot], args: tuple[str, ...], says: str
+) -> None:
+    result = run(*SDK, "play-trajectory", *args)
+    assert result.exit_code == 2
+    (line,) = result.stderr.splitlines()
+    assert line.startswith("asimov: error: the SDK protocol has ") and says in line
+    assert [robot.commands for robot in sim_robots] == [[]]  # not even a STAND
+
+
+def test_a_trajectory_from_damp_is_refused_for_an_sdk_robot(
+    run: Run, sim_robots: list[SimRobot]
+) -> None:
+    damp = ("--sim-set", "start_mode=DAMP", "--sim-set", "armed=false")
+    result = run(*SDK, *damp, "play-trajectory", str(EXAMPLES / "wave.json"), "--from-damp")
+    assert result.exit_code == 3
+    assert "drops trajectory targets in DAMP" in result.stderr
+    assert [robot.commands for robot in sim_robots] == [[]]
