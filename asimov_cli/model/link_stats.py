@@ -70,8 +70,9 @@ class LinkStats:
         else:
             self._first_s = at
         self._last_s = at
-        self._ages.append(message.fw_age_ms)
-        self._age_max = max(self._age_max, message.fw_age_ms)
+        if frame.state is None:  # the SDK protocol's RobotState has no fw_age_ms
+            self._ages.append(message.fw_age_ms)
+            self._age_max = max(self._age_max, message.fw_age_ms)
         self.sequence.add(message.sequence, message.fw_timestamp_us)
         if message.HasField("applied_cmd"):
             applied = message.applied_cmd

@@ -151,7 +151,8 @@ class LinkWindow:
         self._last_us = frame.received_us
         self.frames += 1
         self.bytes += frame.size
-        self.fw_age_ms.record(message.fw_age_ms)
+        if frame.state is None:  # the SDK protocol's RobotState has no fw_age_ms
+            self.fw_age_ms.record(message.fw_age_ms)
         self.sequence.add(message.sequence, message.fw_timestamp_us)
         if message.HasField("applied_cmd"):
             applied = message.applied_cmd
