@@ -178,6 +178,9 @@ class RobotSession:
             return
         restarts = self.state_watch.restarts
         if not self.state_watch.admit(state):
+            # A duplicate or reordered frame: not for the views, but it crossed the link.
+            for tap in self._working_taps():
+                self._call_tap(tap.on_telemetry, payload, received_us, state)
             return
         telemetry = robot_io.state_as_telemetry(state)
         frame = TelemetryFrame(telemetry, received_us, self._monotonic(), len(payload), state)

@@ -283,3 +283,31 @@ async def test_teleop_on_a_skewed_robot_says_why_and_sends_nothing() -> None:
         await settle()
     assert teleop.status.banner == "no motion: the robot speaks protocol_version 2, not 1"
     assert robot.payloads == []
+
+
+class _Taps:
+    """A session tap that keeps the sequence of every RobotState it was given."""
+
+    def __init__(self) -> None:
+        self.sequences: list[int] = []
+
+    def on_telemetry(self, payload: bytes, received_us: int, message: object) -> None:
+        assert isinstance(message, io.RobotState)
+        self.sequences.append(message.sequence)
+
+    def on_event(self, payload: bytes, received_us: int, message: object) -> None:
+        raise AssertionError("the SDK protocol has no events")
+
+    def on_command(self, payload: bytes, sent_us: int, message: object) -> None:
+        pass
+
+
+async def test_a_dropped_state_is_still_tapped_as_it_crossed_the_link() -> None:
+    taps = _Taps()
+    async with sdk_robot(taps=[taps]) as (session, robot, _):
+        await feed(session, robot)
+        await feed(session, robot, **_duplicate(robot))
+        await feed(session, robot)
+        assert session.state_watch.dropped == 1
+    first = FIRST_STATE_SEQUENCE
+    assert taps.sequences == [first, first, first + 1]  # a recording keeps the duplicate
