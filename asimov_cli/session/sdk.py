@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 from asimov_cli.model.joints import (
@@ -139,3 +140,38 @@ def streamed(body: codec.CommandBody) -> bool:
     if isinstance(body, pb.VelocityCommand):
         return (body.vx, body.vy, body.vyaw) != (0.0, 0.0, 0.0)
     return False
+
+
+def named_command(body: codec.CommandBody, command: io.RobotCommand) -> pb.CloudCommand:
+    """The CloudCommand that names what `command` carried: `body`, its sequence and time.
+
+    What `RobotSession.send` returns and keeps for either protocol, so motions
+    and their output need not know which one the robot speaks.
+    """
+    named = pb.CloudCommand(timestamp_us=command.timestamp_us, sequence=command.sequence)
+    if isinstance(body, pb.VelocityCommand):
+        named.velocity.CopyFrom(body)
+    elif isinstance(body, pb.ModeCommand):
+        named.mode.CopyFrom(body)
+    else:
+        named.trajectory.CopyFrom(body)
+    return named
+
+
+def parse_system_info(answer: str) -> dict[str, str]:
+    """The robot's answer to edge.getSystemInfo, as text values (the robot's: untrusted).
+
+    LinkError when it is not a JSON object; a value that is not a string is kept as its JSON.
+    """
+    try:
+        data = json.loads(answer)
+    except ValueError:
+        data = None
+    if not isinstance(data, dict):
+        raise LinkError(
+            f"edge.getSystemInfo answered {len(answer)} bytes that are not a JSON object"
+        )
+    return {
+        str(key): value if isinstance(value, str) else json.dumps(value)
+        for key, value in data.items()
+    }

@@ -25,7 +25,7 @@ import time
 from collections import deque
 from collections.abc import AsyncIterator, Callable, Mapping, Sequence
 from types import TracebackType
-from typing import Generic, TypeVar
+from typing import TypeVar
 
 from asimov_cli.model.joints import DEFAULT_LIMITS, JointLimit, check_positions
 from asimov_cli.model.modes import RobotMode
@@ -39,6 +39,7 @@ from asimov_cli.model.state import (
 )
 from asimov_cli.session import sdk
 from asimov_cli.session.errors import AsimovError, LinkError, NotReached, ReadOnlySource
+from asimov_cli.session.fanout import Fanout
 from asimov_cli.session.notices import STOP_TOPIC, StopRequest, read_stop_notice, stop_notice
 from asimov_cli.session.tap import SessionTap
 from asimov_cli.session.transport import Transport
@@ -49,34 +50,6 @@ from asimov_cli.wire.protocols import WireProtocol
 
 T = TypeVar("T")
 _CLOSED = object()
-
-
-class _Fanout(Generic[T]):
-    """Bounded queues, one per reader. A slow reader loses its oldest items, never blocks."""
-
-    def __init__(self, maxsize: int) -> None:
-        self._maxsize = maxsize
-        self._queues: set[asyncio.Queue[object]] = set()
-
-    def subscribe(self) -> asyncio.Queue[object]:
-        queue: asyncio.Queue[object] = asyncio.Queue(self._maxsize)
-        self._queues.add(queue)
-        return queue
-
-    def backlog(self) -> int:
-        return max((queue.qsize() for queue in self._queues), default=0)
-
-    def __len__(self) -> int:
-        return len(self._queues)
-
-    def unsubscribe(self, queue: asyncio.Queue[object]) -> None:
-        self._queues.discard(queue)
-
-    def publish(self, item: object) -> None:
-        for queue in self._queues:
-            if queue.full():
-                queue.get_nowait()
-            queue.put_nowait(item)
 
 
 class RobotSession:
@@ -112,8 +85,8 @@ class RobotSession:
         self.latest: TelemetryFrame | None = None
         # The last commands this session sent, newest last (bounded: a walk sends 10/s).
         self.sent: deque[pb.CloudCommand] = deque(maxlen=256)
-        self._telemetry = _Fanout[TelemetryFrame](64)
-        self._events = _Fanout[EventFrame](256)
+        self._telemetry = Fanout[TelemetryFrame](64)
+        self._events = Fanout[EventFrame](256)
         self._error: Exception | None = None
         self._state_changed = asyncio.Event()
         # What ends a motion (see guard.MotionGuard): counted, newest kept.
@@ -350,13 +323,7 @@ class RobotSession:
             await self.transport.send_command(payload, lossy=True)
         else:
             await self.transport.send_command(payload)
-        named = pb.CloudCommand(timestamp_us=command.timestamp_us, sequence=command.sequence)
-        if isinstance(body, pb.VelocityCommand):
-            named.velocity.CopyFrom(body)
-        elif isinstance(body, pb.ModeCommand):
-            named.mode.CopyFrom(body)
-        else:
-            named.trajectory.CopyFrom(body)
+        named = sdk.named_command(body, command)
         self._sent(named, payload, command)
         return named
 
@@ -387,27 +354,12 @@ class RobotSession:
         LinkError when the call fails or the answer is not a JSON object; the
         values (untrusted) are kept as text, unknown keys too.
         """
-        import json
-
         self._raise_if_lost()
         answer = await self.transport.system_info()
-        if answer is None:
-            return None
-        try:
-            data = json.loads(answer)
-        except ValueError:
-            data = None
-        if not isinstance(data, dict):
-            raise LinkError(
-                f"edge.getSystemInfo answered {len(answer)} bytes that are not a JSON object"
-            )
-        return {
-            str(key): value if isinstance(value, str) else json.dumps(value)
-            for key, value in data.items()
-        }
+        return None if answer is None else sdk.parse_system_info(answer)
 
     # -------------------------------------------------------------- streams
-    async def _stream(self, fanout: _Fanout[T]) -> AsyncIterator[T]:
+    async def _stream(self, fanout: Fanout[T]) -> AsyncIterator[T]:
         self._raise_if_lost()
         if self.fault is not None:
             raise self.fault

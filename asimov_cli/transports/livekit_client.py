@@ -28,7 +28,7 @@ import contextlib
 import logging
 
 from livekit import rtc
-from livekit.rtc.participant import PublishDataError, PublishDataTrackError
+from livekit.rtc.participant import PublishDataError
 
 from asimov_cli.session.errors import (
     AsimovError,
@@ -40,6 +40,7 @@ from asimov_cli.session.errors import (
 )
 from asimov_cli.session.notices import MAX_NOTICE_BYTES, STOP_TOPIC
 from asimov_cli.session.transport import Transport, TransportSink
+from asimov_cli.transports.livekit_commands_track import CommandsTrack
 from asimov_cli.transports.livekit_connect import (
     COMMANDS_TOPIC,
     SYSTEM_TOPIC,
@@ -48,6 +49,7 @@ from asimov_cli.transports.livekit_connect import (
     leave_room,
 )
 from asimov_cli.transports.livekit_token import check_token, read_claims
+from asimov_cli.transports.robot_tracks import OTHER_TRACK_GRACE_S, RobotTracks, Verdict
 from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
 from asimov_cli.wire.protocols import (
     COMMANDS_TRACK_ATTRIBUTE,
@@ -57,8 +59,6 @@ from asimov_cli.wire.protocols import (
 )
 
 SYSTEM_INFO_TIMEOUT_S = 5.0
-OTHER_TRACK_GRACE_S = 0.5
-"""How long a robot found on the other protocol's track has to announce the wanted one too."""
 
 log = logging.getLogger(__name__)
 
@@ -96,10 +96,10 @@ class LiveKitTransport(Transport):
         self._lost: LinkError | None = None
         self._closing = False
         self._drains: set[asyncio.Task[None]] = set()
-        self._protocol: WireProtocol | None = None
+        self._tracks = RobotTracks(wanted=protocol, robot=robot_identity)
         self._refused: AsimovError | None = None  # a robot on the other protocol than --protocol
         self._refusal_timer: asyncio.TimerHandle | None = None
-        self._commands_track: rtc.LocalDataTrack | None = None
+        self._commands_track = CommandsTrack(connect_timeout)
 
     @property
     def description(self) -> str:
@@ -117,11 +117,11 @@ class LiveKitTransport(Transport):
 
     @property
     def protocol(self) -> WireProtocol:
-        return self._protocol or self.wanted_protocol or WireProtocol.CLOUD
+        return self._tracks.protocol or self.wanted_protocol or WireProtocol.CLOUD
 
     @property
     def commands_track(self) -> bool:
-        if self._protocol is not WireProtocol.SDK:
+        if self._tracks.protocol is not WireProtocol.SDK:
             return False
         robot = self._remote_robot()
         return robot is not None and robot.attributes.get(COMMANDS_TRACK_ATTRIBUTE) == "1"
@@ -180,7 +180,7 @@ class LiveKitTransport(Transport):
             if self.commands_track:
                 # Published now, not on the first setpoint: the robot needs a moment to
                 # subscribe, and frames pushed before it has are lost.
-                await self._publish_commands_track()
+                await self._commands_track.publish(room)
         except BaseException:
             await self.close()
             raise
@@ -227,7 +227,9 @@ class LiveKitTransport(Transport):
     async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
         if self._lost is not None:
             raise self._lost
-        if lossy and self.commands_track and await self._push_command(payload):
+        room = self._room
+        lossy = lossy and room is not None and self.commands_track
+        if lossy and room is not None and await self._commands_track.push(room, payload):
             return
         if len(payload) > MAX_COMMAND_BYTES:
             raise UsageError(
@@ -254,42 +256,6 @@ class LiveKitTransport(Transport):
             ) from None
         except PublishDataError as exc:
             raise LinkError(f"sending a command to robot {robot} failed: {exc.message}") from None
-
-    async def _push_command(self, payload: bytes) -> bool:
-        """One frame on the lossy `commands` data track; False to send it reliably instead.
-
-        The track is published on first use. A frame pushed too fast is dropped,
-        as a lossy track may drop it (True: it counts as sent); a track that
-        cannot be published, or is no longer, falls back to the reliable path
-        (and is published again next time).
-        """
-        track = self._commands_track
-        if track is None or not track.is_published():
-            track = await self._publish_commands_track()
-            if track is None:
-                return False
-        try:
-            track.try_push(rtc.DataTrackFrame(payload=bytes(payload)))
-        except rtc.PushFrameError as exc:
-            if track.is_published():
-                return True  # pushed too fast: dropped, as a lossy track may drop it
-            log.warning("lossy commands track push failed: %s", exc)
-            return False
-        return True
-
-    async def _publish_commands_track(self) -> rtc.LocalDataTrack | None:
-        """Publish the lossy `commands` data track; None (and a warning) when it cannot be."""
-        room = self._room
-        if room is None or not room.isconnected():
-            return None
-        try:
-            async with asyncio.timeout(self.connect_timeout):
-                track = await room.local_participant.publish_data_track(name=COMMANDS_TOPIC)
-        except (TimeoutError, PublishDataTrackError) as exc:
-            log.warning("cannot publish the lossy commands track: %s", exc)
-            return None
-        self._commands_track = track
-        return track
 
     async def send_notice(self, topic: str, payload: bytes) -> bool:
         """Publish a reliable notice to everyone in the room (the robot ignores its topic)."""
@@ -338,42 +304,27 @@ class LiveKitTransport(Transport):
     def _on_data_track_published(self, track: rtc.RemoteDataTrack) -> None:
         publisher = track.publisher_identity
         self._saw(publisher)
-        protocol = TRACK_PROTOCOL.get(track.info.name)
-        if protocol is None:
+        judged = self._tracks.judge(track.info.name, publisher)
+        if judged.verdict is Verdict.IGNORE:
+            if judged.message:
+                log.warning("ignoring %s from %s: %s", track.info.name, publisher, judged.message)
             return
-        if self._robot is not None and publisher != self._robot:
-            log.warning(
-                "ignoring %s from %s: the robot is %s", track.info.name, publisher, self._robot
-            )
-            return
-        wanted = self.wanted_protocol
-        if wanted is not None and protocol is not wanted:
+        if judged.verdict is Verdict.REFUSE_SOON:
             if not self._found.is_set() and self._refusal_timer is None:
-                # Refused unless its `wanted` track is announced too, just after this one.
-                refusal = UsageError(
-                    f"robot {publisher} speaks the {protocol} protocol (it publishes "
-                    f"{track.info.name!r}), not {wanted} as --protocol says; nothing was sent"
-                )
+                refusal = UsageError(judged.message)
                 loop = asyncio.get_running_loop()
                 self._refusal_timer = loop.call_later(OTHER_TRACK_GRACE_S, self._refuse, refusal)
             return
-        if self._protocol is not None and protocol is not self._protocol:
-            # Its track now names the other protocol: this session's bytes are the wrong ones.
-            error = LinkError(
-                f"robot {publisher} now also publishes {track.info.name!r} (the {protocol} "
-                f"protocol) besides the {self._protocol} protocol's track: nothing more is "
-                "sent; pass --protocol to choose"
-            )
-            self._lost = error
+        if judged.verdict is Verdict.CONFLICT:
+            self._lost = LinkError(judged.message)
             self._found.set()
             if self._sink is not None:
-                self._sink.on_link_lost(error)
+                self._sink.on_link_lost(self._lost)
             return
         if self._refusal_timer is not None:
             self._refusal_timer.cancel()
             self._refusal_timer = None
         self._robot = publisher
-        self._protocol = protocol
         self._robot_present = True
         self._cancel_rejoin_timer()
         if self._reader is not None:
