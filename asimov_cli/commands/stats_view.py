@@ -162,7 +162,7 @@ def _bytes(count: float) -> str:
 def _fw_age(ages: object) -> Text:
     found = _mapping(ages)
     if found is None:
-        return Text("not measured (none reported)")
+        return Text("not measured")
     return Text(f"p50 {found['p50']}, p90 {found['p90']}, p99 {found['p99']}, max {found['max']}")
 
 
