@@ -22,7 +22,6 @@ from asimov_cli.model.joints import (
     JOINT_NAMES,
     check_named_positions,
     firmware_space,
-    motor_space,
 )
 from asimov_cli.session.errors import LinkError, NotReached
 from asimov_cli.wire import codec, robot_io
@@ -102,11 +101,6 @@ def to_firmware_positions(positions: list[float]) -> list[float]:
     ankles = {JOINT_NAMES[i]: positions[i] for pair in ANKLE_PAIRS for i in pair}
     check_named_positions(ankles)
     return firmware_space(positions)
-
-
-def from_firmware_positions(positions: list[float]) -> list[float]:
-    """The inverse of `to_firmware_positions`: pitch/roll at the ankle entries back to motors."""
-    return motor_space(positions)
 
 
 def firmware_body(body: codec.CommandBody) -> robot_io.Body:

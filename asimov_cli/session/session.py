@@ -266,9 +266,9 @@ class RobotSession:
         self._raise_if_lost()
         if self.transport.is_recording:
             raise ReadOnlySource(f"{self.transport.description} cannot take commands")
-        self.check_sendable(body)
-        if self.protocol is WireProtocol.SDK:
-            return await self._send_robot_command(body)
+        wire_body = self._checked(body)
+        if wire_body is not None:
+            return await self._send_robot_command(body, wire_body)
         command = self._encoder.envelope(body)
         payload = command.SerializeToString()
         await self.transport.send_command(payload)
@@ -284,12 +284,17 @@ class RobotSession:
         outside a known joint limit. A motion checks its first command so,
         before anything is sent.
         """
+        self._checked(body)
+
+    def _checked(self, body: codec.CommandBody) -> robot_io.Body | None:
+        """`check_sendable`'s checks; for an SDK robot, what its RobotCommand will carry."""
         codec.check_command(body)
         if isinstance(body, pb.TrajectoryRequest) and body.HasField("full"):
             for segment in body.full.segments:
                 check_positions(segment.positions, self.joint_limits)
         if self.protocol is WireProtocol.SDK:
-            sdk.firmware_body(body)
+            return sdk.firmware_body(body)
+        return None
 
     def check_commandable(self) -> None:
         """VersionSkew (exit 3) when the robot's latest state says commands must not go to it.
@@ -302,7 +307,9 @@ class RobotSession:
         if self.protocol is WireProtocol.SDK and state is not None:
             sdk.check_version(state, self.allow_version_skew)
 
-    async def _send_robot_command(self, body: codec.CommandBody) -> pb.CloudCommand:
+    async def _send_robot_command(
+        self, body: codec.CommandBody, wire_body: robot_io.Body
+    ) -> pb.CloudCommand:
         """Send `body` as a RobotCommand; the CloudCommand returned names it and its sequence.
 
         The command copies `firmware_epoch_id` from the latest RobotState, so it
@@ -310,7 +317,6 @@ class RobotSession:
         refused (VersionSkew, exit 3) while the robot reports a protocol version
         other than ours, unless the session allows skew.
         """
-        wire_body = sdk.firmware_body(body)  # before any await: refused bodies send nothing
         state = self.state_watch.latest
         if state is None:
             await self.wait_for_telemetry(self.lost_after)

@@ -304,11 +304,5 @@ def decode_event(payload: bytes, stats: DecodeStats) -> pb.EdgeEvent | None:
 
 def decode_command(payload: bytes) -> pb.CloudCommand | None:
     """Parse one CloudCommand (the robot's side); None when it cannot be read."""
-    if not payload:
-        return None
     message = pb.CloudCommand()
-    try:
-        message.ParseFromString(payload)
-    except (DecodeError, ValueError, RuntimeError):
-        return None
-    return message
+    return message if parse_into(message, payload, DecodeStats()) else None

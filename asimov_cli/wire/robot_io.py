@@ -122,13 +122,6 @@ def check_robot_command(cmd: io.RobotCommand) -> None:
         raise codec.CommandError("command is over the packet limit")
 
 
-def is_zero_velocity(cmd: io.RobotCommand) -> bool:
-    """True for a MOVE/POLICY command whose velocity is all zero (it always goes reliably)."""
-    if cmd.WhichOneof("command_data") != "policy":
-        return False
-    return cmd.policy.vx == 0.0 and cmd.policy.vy == 0.0 and cmd.policy.vyaw == 0.0
-
-
 def copy_alerts(
     alerts: Iterable[pb.FirmwareAlert | io.Alert],
     into: RepeatedCompositeFieldContainer[pb.FirmwareAlert]
@@ -162,14 +155,8 @@ def decode_state(payload: bytes, stats: codec.DecodeStats) -> io.RobotState | No
 
 def decode_robot_command(payload: bytes) -> io.RobotCommand | None:
     """Parse one RobotCommand (the robot's side); None when it cannot be read."""
-    if not payload:
-        return None
     message = io.RobotCommand()
-    try:
-        message.ParseFromString(payload)
-    except Exception:
-        return None
-    return message
+    return message if codec.parse_into(message, payload, codec.DecodeStats()) else None
 
 
 def state_as_telemetry(state: io.RobotState) -> pb.EdgeTelemetry:

@@ -93,9 +93,6 @@ def test_a_zero_velocity_still_carries_move_policy_and_the_arm() -> None:
     seen = as_robot_sees_it(encoder().command(codec.zero_velocity(), EPOCH))
     assert seen.mode == vendor_common.CONTROL_MODE_MOVE
     assert seen.WhichOneof("command_data") == "policy"
-    assert robot_io.is_zero_velocity(encoder().command(codec.zero_velocity(), EPOCH))
-    assert not robot_io.is_zero_velocity(encoder().command(codec.velocity(vyaw=0.1), EPOCH))
-    assert not robot_io.is_zero_velocity(encoder().command(codec.mode("STAND"), EPOCH))
 
 
 @pytest.mark.parametrize(

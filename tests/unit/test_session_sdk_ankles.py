@@ -33,6 +33,7 @@ from asimov_cli.model.joints import (
     JOINT_NAMES,
     JointLimitError,
     ankle_motors,
+    motor_space,
 )
 from asimov_cli.session import sdk
 from asimov_cli.wire import codec
@@ -97,7 +98,7 @@ def test_a_motor_space_target_arrives_as_pitch_and_roll_and_converts_back(
         assert math.isclose(sent[b], roll, abs_tol=1e-6)
     for i in set(range(25)) - ANKLE_INDICES:
         assert sent[i] == positions[i]  # every other joint bit for bit
-    back = sdk.from_firmware_positions(sent)
+    back = motor_space(sent)
     assert all(math.isclose(x, y, abs_tol=2e-6) for x, y in zip(back, positions, strict=True))
     assert list(command.all_trajectory.kp) == (kp or [])  # gains pass through unchanged
 
@@ -107,7 +108,7 @@ def test_the_conversion_is_its_own_inverse(pitches: list[float]) -> None:
     firmware = [0.0] * 25
     for (a, b), pitch in zip(ANKLE_PAIRS, pitches, strict=True):
         firmware[a], firmware[b] = pitch, -pitch / 4
-    again = sdk.to_firmware_positions(sdk.from_firmware_positions(firmware))
+    again = sdk.to_firmware_positions(motor_space(firmware))
     assert all(math.isclose(x, y, abs_tol=1e-12) for x, y in zip(again, firmware, strict=True))
 
 
