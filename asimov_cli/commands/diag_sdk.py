@@ -154,14 +154,9 @@ def _human_report() -> Callable[
     return show
 
 
-def _rows(rows: list[tuple[str, Text]]) -> list[Text]:
-    width = max(len(label) for label, _ in rows)
-    return [Text(f"{label:<{width}}  ", style="bold").append_text(value) for label, value in rows]
-
-
 def state_tables(frame: TelemetryFrame, info: dict[str, str] | None, error: str | None) -> Group:
     """The robot, its battery and its timing, from one RobotState and the RPC's answer."""
-    from asimov_cli.commands.diag_view import can_table
+    from asimov_cli.commands.diag_view import Pairs, can_table
 
     state = frame.state
     assert state is not None
@@ -169,56 +164,46 @@ def state_tables(frame: TelemetryFrame, info: dict[str, str] | None, error: str 
     title.append(
         f"  (sdk protocol, RobotState #{state.sequence}, received {clock(frame.received_us)})"
     )
-    rows: list[tuple[str, Text]] = []
+    rows = Pairs()
     if info is not None:
-        rows.append(("model", safe(info.get("robot_model", "?"))))
-        rows.append(("OS version", safe(info.get("robot_os_version", "?"))))
+        rows.add_row("model", safe(info.get("robot_model", "?")))
+        rows.add_row("OS version", safe(info.get("robot_os_version", "?")))
     else:
-        rows.append(
-            ("model", Text(f"unknown ({error or 'no edge.getSystemInfo'})", style="yellow"))
-        )
-    version_style = "" if state.protocol_version == 1 else "bold red"
-    rows.append(("protocol_version", Text(str(state.protocol_version), style=version_style)))
-    rows.append(("firmware epoch", Text(str(state.firmware_epoch_id))))
-    rows.append(("mode", Text(str(frame.mode))))
+        unknown = f"unknown ({error or 'no edge.getSystemInfo'})"
+        rows.add_row("model", Text(unknown, style="yellow"))
+    skewed = state.protocol_version != robot_io.PROTOCOL_VERSION
+    rows.add_row(
+        "protocol_version", Text(str(state.protocol_version), style="bold red" if skewed else "")
+    )
+    rows.add_row("firmware epoch", Text(str(state.firmware_epoch_id)))
+    rows.add_row("mode", Text(str(frame.mode)))
     if state.eol_mode:
-        rows.append(("EOL", Text("factory end-of-line test mode", style="bold red")))
+        rows.add_row("EOL", Text("factory end-of-line test mode", style="bold red"))
     b = robot_io.battery_of(state)
     if b is not None:
-        flags = (
-            Text(f", protection flags {b.protection_flags:#x}", style="bold red")
-            if b.protection_flags
-            else Text("")
+        battery = Text(
+            f"{b.soc_percent:.0f}%, {b.voltage_v:.2f} V, {b.current_a:.2f} A, "
+            f"max cell {b.max_cell_temp_c:.1f} °C"
         )
-        rows.append(
-            (
-                "battery",
-                Text(
-                    f"{b.soc_percent:.0f}%, {b.voltage_v:.2f} V, {b.current_a:.2f} A, "
-                    f"max cell {b.max_cell_temp_c:.1f} °C"
-                ).append_text(flags),
-            )
-        )
+        if b.protection_flags:
+            battery.append(f", protection flags {b.protection_flags:#x}", style="bold red")
+        rows.add_row("battery", battery)
     else:
-        rows.append(("battery", Text("not reported", style="yellow")))
+        rows.add_row("battery", Text("not reported", style="yellow"))
     if state.HasField("policy_timing"):
         t = state.policy_timing
-        rows.append(
-            (
-                "policy loop",
-                Text(f"avg {t.avg_cycle_us} µs, max {t.max_cycle_us} µs, jitter {t.jitter_us} µs"),
-            )
+        rows.add_row(
+            "policy loop",
+            Text(f"avg {t.avg_cycle_us} µs, max {t.max_cycle_us} µs, jitter {t.jitter_us} µs"),
         )
     if state.HasField("onnx_metrics"):
         o = state.onnx_metrics
-        rows.append(
-            (
-                "ONNX",
-                Text(
-                    f"avg {o.avg_inference_ms:.2f} ms, max {o.max_inference_ms:.2f} ms, "
-                    f"{o.inference_count} inferences"
-                ),
-            )
+        rows.add_row(
+            "ONNX",
+            Text(
+                f"avg {o.avg_inference_ms:.2f} ms, max {o.max_inference_ms:.2f} ms, "
+                f"{o.inference_count} inferences"
+            ),
         )
     can: Table | Text = can_table(list(state.can_health))
-    return Group(title, *_rows(rows), Text(""), can)
+    return Group(title, *rows.lines(), Text(""), can)

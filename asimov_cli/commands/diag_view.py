@@ -18,7 +18,7 @@ from asimov_cli.wire import edge_cloud_pb2 as pb
 from asimov_cli.wire import robot_io_pb2 as io
 
 
-class _Pairs:
+class Pairs:
     """Label/value lines with the values aligned (a table without trailing padding)."""
 
     def __init__(self) -> None:
@@ -35,10 +35,6 @@ class _Pairs:
         ]
 
 
-def _pairs() -> _Pairs:
-    return _Pairs()
-
-
 def _flag(on: bool, yes: str, no: str) -> Text:
     return Text(yes, style="green") if on else Text(no, style="yellow")
 
@@ -48,7 +44,7 @@ def diagnostics_tables(event: EventFrame) -> Group:
     diag = event.message.diagnostics
     title = Text("Edge diagnostics", style="bold")
     title.append(f"  (event #{event.message.sequence}, received {clock(event.received_us)})")
-    fields = _pairs()
+    fields = Pairs()
     fields.add_row("controller", safe(diag.controller) if diag.controller else Text("none"))
     fields.add_row("provisioned", _flag(diag.provisioned, "yes", "no"))
     fields.add_row("cloud", _flag(diag.cloud_connected, "connected", "not connected"))
@@ -90,7 +86,7 @@ def link_table(link: Mapping[str, object]) -> Group:
     """Link health measured by this client: rate, fw_age_ms, sequence gaps, applied_cmd."""
     title = Text("Link", style="bold")
     title.append(f"  (measured here over {link['measured_s']:.1f} s)")
-    rows = _pairs()
+    rows = Pairs()
     frames = link["frames"]
     rate, interval = link["rate_hz"], link["interval_ms"]
     if not frames:

@@ -35,10 +35,10 @@ from asimov_cli.motion.limits import TELEOP_DEFAULT_STEP, TELEOP_RATE_HZ, TELEOP
 from asimov_cli.motion.teleop_keys import VX, VY, VYAW, Drive, HeldKeys
 from asimov_cli.motion.walk import SoftLimits
 from asimov_cli.session.errors import AsimovError
+from asimov_cli.session.sdk import VersionSkew
 from asimov_cli.session.session import RobotSession
 from asimov_cli.wire import codec
 from asimov_cli.wire import edge_cloud_pb2 as pb
-from asimov_cli.wire.robot_io import PROTOCOL_VERSION
 
 DRIVE_KEYS: dict[str, Drive] = {
     "w": Drive(VX, +1),
@@ -238,10 +238,11 @@ class Teleop:
         latest = session.latest
         if self._guard is None and latest is not None and latest.mode.limp:
             return f"no motion: the robot is in {latest.mode} (press t to stand)"
-        if self._guard is None and latest is not None and latest.state is not None:
-            version = latest.state.protocol_version
-            if version != PROTOCOL_VERSION and not session.allow_version_skew:
-                return f"no motion: the robot speaks protocol_version {version}, not 1"
+        if self._guard is None:
+            try:
+                session.check_commandable()
+            except VersionSkew as skew:
+                return f"no motion: the robot speaks protocol_version {skew.version}, not 1"
         return None
 
     async def _send_velocity(self, velocity: tuple[float, float, float], now: float) -> None:

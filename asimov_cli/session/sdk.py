@@ -38,6 +38,14 @@ _UINT32 = 0xFFFFFFFF
 class VersionSkew(NotReached):
     """The robot reports a protocol version this build does not speak: watch, do not command."""
 
+    def __init__(self, version: int) -> None:
+        self.version = version
+        super().__init__(
+            f"the robot reports protocol_version {version}, this asimov speaks "
+            f"{robot_io.PROTOCOL_VERSION}: it can be watched but not commanded "
+            "(--allow-version-skew sends anyway); nothing was sent"
+        )
+
 
 class RobotRestarted(LinkError):
     """The robot's firmware restarted during a motion: held motion is released."""
@@ -86,11 +94,7 @@ def check_version(state: io.RobotState, allow_skew: bool) -> None:
     """VersionSkew (exit 3) unless the robot speaks our protocol version or skew is allowed."""
     if state.protocol_version == robot_io.PROTOCOL_VERSION or allow_skew:
         return
-    raise VersionSkew(
-        f"the robot reports protocol_version {state.protocol_version}, this asimov speaks "
-        f"{robot_io.PROTOCOL_VERSION}: it can be watched but not commanded "
-        "(--allow-version-skew sends anyway); nothing was sent"
-    )
+    raise VersionSkew(state.protocol_version)
 
 
 def to_firmware_positions(positions: list[float]) -> list[float]:

@@ -154,7 +154,7 @@ class DiagnosticsPanel(BoardPanel):
         else:
             out.append("not reported", style=MUTED_STYLE)
         _label(out, "proto")
-        style = "" if state.protocol_version == 1 else "bold red"
+        style = "" if state.protocol_version == robot_io.PROTOCOL_VERSION else "bold red"
         out.append(f"sdk v{state.protocol_version}", style=style)
         out.append(f" epoch {state.firmware_epoch_id}", style=MUTED_STYLE)
 
