@@ -161,14 +161,7 @@ def resolve_connection(
         options = _resolve_livekit(flags, env, profile_file)
     if flags.record is not None:
         options = dataclasses.replace(options, record=flags.record)
-    protocol = flags.protocol
-    if not (options.sim or options.replay):  # they take no environment or profile
-        protocol = protocol or env.get(ENV_PROTOCOL) or _profile_protocol(flags, env, profile_file)
-    options = dataclasses.replace(
-        options,
-        protocol=parse_protocol(protocol),
-        allow_version_skew=flags.allow_version_skew,
-    )
+    options = dataclasses.replace(options, allow_version_skew=flags.allow_version_skew)
     if validate:
         validate_connection(options)
     return options
@@ -182,16 +175,6 @@ def parse_protocol(text: str | None) -> WireProtocol | None:
     if value not in PROTOCOL_CHOICES:
         raise UsageError(f"--protocol must be one of {', '.join(PROTOCOL_CHOICES)}, got {text!r}")
     return WireProtocol(value)
-
-
-def _profile_protocol(
-    flags: ConnectionFlags, env: Mapping[str, str], profile_file: ProfileFile | None
-) -> str | None:
-    name = flags.profile or env.get(ENV_PROFILE) or None
-    if profile_file is not None:
-        name = name or profile_file.default
-    value = _select_profile(name, profile_file).get("protocol") if name else None
-    return None if value is None else str(value)
 
 
 def _check_recording_flags(flags: ConnectionFlags) -> None:
@@ -239,6 +222,7 @@ def _resolve_replay(flags: ConnectionFlags) -> ConnectionOptions:
         replay=flags.replay,
         replay_speed=parse_replay_speed(flags.replay_speed),
         replay_loop=flags.replay_loop,
+        protocol=parse_protocol(flags.protocol),  # a recording takes no environment or profile
     )
 
 
@@ -256,6 +240,7 @@ def _resolve_sim(flags: ConnectionFlags) -> ConnectionOptions:
         discovery_timeout=_or(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
         rejoin_timeout=_or(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
         sim_settings=flags.sim_settings,
+        protocol=parse_protocol(flags.protocol),  # the simulator takes no environment or profile
     )
 
 
@@ -307,6 +292,9 @@ def _resolve_livekit(
         connect_timeout=seconds("connect_timeout", DEFAULT_CONNECT_TIMEOUT_S),
         discovery_timeout=seconds("discovery_timeout", DEFAULT_DISCOVERY_TIMEOUT_S),
         rejoin_timeout=seconds("rejoin_timeout", DEFAULT_REJOIN_TIMEOUT_S),
+        protocol=parse_protocol(
+            flags.protocol or env.get(ENV_PROTOCOL) or _text(profile.get("protocol"))
+        ),
         warnings=tuple(warnings),
     )
 
@@ -369,6 +357,10 @@ def validate_connection(options: ConnectionOptions) -> None:
             "minting a token needs a room: pass --room (ASIMOV_ROOM), or --robot to find "
             "the robot's room (the key then needs the roomList grant)"
         )
+
+
+def _text(value: str | float | None) -> str | None:
+    return None if value is None else str(value)
 
 
 def _or(value: float | None, default: float) -> float:
