@@ -37,7 +37,7 @@ PROG_NAME = "asimov"
 
 _HEADER = '''"""The command tree that TAB completion answers from without importing Typer.
 
-GENERATED from asimov_cli.commands.app by scripts/gen-completions (Typer {version}).
+GENERATED from asimov_cli.commands.app by scripts/gen-completions.
 Do not edit: run scripts/gen-completions after changing a command, an option or a
 help text; tests/cli/test_completions.py fails until then.
 """
@@ -48,8 +48,6 @@ from __future__ import annotations
 TYPE_CHECKING = False
 if TYPE_CHECKING:
     from asimov_cli.completion.engine import Node
-
-TYPER_VERSION = {version!r}
 
 ROOT: Node = '''
 
@@ -189,7 +187,7 @@ def _static_values(custom: Any) -> StaticValues | None:
 
 def render_module(tree: Node) -> str:
     """The source of asimov_cli/completion/tree.py for `tree`."""
-    return _HEADER.format(version=typer.__version__) + _literal(tree, 0) + "\n"
+    return _HEADER + _literal(tree, 0) + "\n"
 
 
 def _literal(value: object, depth: int) -> str:

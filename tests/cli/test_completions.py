@@ -8,15 +8,19 @@ as soon as the tree is regenerated.
 
 from __future__ import annotations
 
+import copy
+import difflib
+import importlib.metadata
 import json
 import os
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import pytest
+from tree_changes import load_tree, tree_changes
 
 from asimov_cli.completion.engine import opts
 from asimov_cli.completion.tree import ROOT as TREE
@@ -40,13 +44,54 @@ def test_committed_completion_scripts_match_the_generator(tmp_path: Path) -> Non
     for name in FILES:
         generated = (tmp_path / name).read_text()
         assert "asimov" in generated and "_ASIMOV_COMPLETE" in generated
-        assert (ROOT / "completions" / name).read_text() == generated, (
-            f"completions/{name} is stale: run scripts/gen-completions"
+        committed = (ROOT / "completions" / name).read_text()
+        assert committed == generated, (
+            f"completions/{name} is stale under Typer {typer_version()} "
+            "(Typer's script changed): run scripts/gen-completions\n"
+            + "".join(difflib.unified_diff(committed.splitlines(True), generated.splitlines(True)))
         )
-    assert TREE_FILE.read_text() == (tmp_path / "completion_tree.py").read_text(), (
-        "asimov_cli/completion/tree.py is stale (a command, an option or a help text "
-        "changed): run scripts/gen-completions"
+    # What TAB answers is the tree's data; a Typer that writes the same data is not drift.
+    changes = tree_changes(
+        load_tree(TREE_FILE.read_text()), load_tree((tmp_path / "completion_tree.py").read_text())
     )
+    assert not changes, (
+        f"asimov_cli/completion/tree.py is stale under Typer {typer_version()}: TAB would "
+        "answer differently (a command, an option, a value or a help text changed). "
+        "Run scripts/gen-completions. What changed:\n  " + "\n  ".join(changes)
+    )
+
+
+def typer_version() -> str:
+    """The installed Typer, named in the drift messages."""
+    return importlib.metadata.version("typer")
+
+
+def test_the_tree_diff_names_what_tab_would_answer_differently() -> None:
+    old = load_tree(TREE_FILE.read_text())
+    new = copy.deepcopy(old)
+    assert tree_changes(old, new) == []
+    tail = next(node for node in new["commands"] if node["name"] == "tail")
+    telemetry = next(node for node in tail["commands"] if node["name"] == "telemetry")
+    count = next(param for param in telemetry["params"] if "--count" in param["opts"])
+    count["fish_help"] = "Stop after N."
+    telemetry["params"].remove(next(p for p in telemetry["params"] if "--json" in p["opts"]))
+    new["commands"].append({**tail, "name": "tails"})
+    changes = tree_changes(old, new)
+    assert (
+        f"asimov tail telemetry --count/-n: fish_help {count_help(old)!r} -> 'Stop after N.'"
+        in (changes)
+    )
+    assert "asimov tail telemetry: --json removed" in changes
+    assert "asimov: tails added" in changes
+
+
+def count_help(tree: Mapping[str, Any]) -> str:
+    """The fish help of `tail telemetry --count` in `tree`."""
+    tail = next(node for node in tree["commands"] if node["name"] == "tail")
+    telemetry = next(node for node in tail["commands"] if node["name"] == "telemetry")
+    count = next(param for param in telemetry["params"] if "--count" in param["opts"])
+    help_text: str = count["fish_help"]
+    return help_text
 
 
 @pytest.mark.parametrize(
