@@ -1,20 +1,20 @@
-"""What a dry run shows about a trajectory plan: peak speed, joint ranges, a JSON summary."""
+"""What a dry run shows about a trajectory plan: its peak speed and joint ranges, as JSON too.
+
+The plan (`trajectory_plan.TrajectoryPlan`) holds these and builds its own
+summary from them; nothing here knows the plan, so the dependency points one way.
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from asimov_cli.model.joints import JOINT_COUNT, JOINT_NAMES, ankle_name
 from asimov_cli.motion.joint_arrays import FloatArray, named_ankles, pitch_roll
-
-if TYPE_CHECKING:
-    from asimov_cli.motion.trajectory_plan import TrajectoryPlan
-    from asimov_cli.motion.trajectory_speed import Interp
+from asimov_cli.motion.trajectory_speed import Interp
 
 RAMP_AT_START = "computed at start from the measured pose"
 """What a dry run says of the ramp it cannot know without the robot."""
@@ -65,42 +65,30 @@ def joint_ranges(segments: FloatArray, named: Sequence[int]) -> tuple[JointRange
     return tuple(ranges)
 
 
-def _num(value: float | None) -> float | None:
+def json_number(value: float | None) -> float | None:
+    """`value` rounded to 1e-6 for JSON (1 µrad, 1 µs); None for None, NaN or infinity."""
     return None if value is None or not math.isfinite(value) else round(value, 6)
 
 
-def summary(plan: TrajectoryPlan) -> dict[str, object]:
-    """The plan as JSON-ready data (floats rounded to 1 µrad / 1 µs)."""
-    peak = plan.peak
+def peak_summary(peak: PeakSpeed | None) -> dict[str, object] | None:
+    """A plan's peak speed as JSON-ready data (None when nothing moves)."""
+    if peak is None:
+        return None
     return {
-        "file": str(plan.source),
-        "keyframes": plan.keyframe_count,
-        "joints": [JOINT_NAMES[j] for j in plan.named],
-        "interp": str(plan.interp),
-        "rate_hz": plan.rate_hz,
-        "segment_count": plan.segment_count,
-        "segment_duration_s": _num(plan.segment_duration_s),
-        "duration_s": _num(plan.duration_s),
-        "ramp_s": RAMP_AT_START if plan.ramp_s is None else _num(plan.ramp_s),
-        "speed_fraction": plan.speed_fraction,
-        "upper_only": plan.upper_only,
-        "ankle_space": plan.ankle_space,
-        "kp": None if plan.kp is None else list(plan.kp),
-        "kd": None if plan.kd is None else list(plan.kd),
-        "start_clamped": list(plan.start_clamped),
-        "peak_speed": None
-        if peak is None
-        else {
-            "joint": peak.joint,
-            "rad_s": _num(peak.speed),
-            "allowed_rad_s": _num(peak.allowed),
-            "limit_rad_s": peak.limit,
-            "limit_published": peak.published,
-            "at_s": _num(peak.at_s),
-            "span": peak.span,
-            "interp": str(peak.interp),
-        },
-        "ranges": {
-            r.name: {"min": _num(r.low), "max": _num(r.high), "moved": r.moved} for r in plan.ranges
-        },
+        "joint": peak.joint,
+        "rad_s": json_number(peak.speed),
+        "allowed_rad_s": json_number(peak.allowed),
+        "limit_rad_s": peak.limit,
+        "limit_published": peak.published,
+        "at_s": json_number(peak.at_s),
+        "span": peak.span,
+        "interp": str(peak.interp),
+    }
+
+
+def ranges_summary(ranges: Sequence[JointRange]) -> dict[str, dict[str, object]]:
+    """A plan's joint ranges as JSON-ready data, by joint or ankle-axis name."""
+    return {
+        r.name: {"min": json_number(r.low), "max": json_number(r.high), "moved": r.moved}
+        for r in ranges
     }

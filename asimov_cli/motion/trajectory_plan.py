@@ -17,9 +17,17 @@ from pathlib import Path
 
 import numpy as np
 
-from asimov_cli.model.joints import CLOUD_ANKLE_SPACE, JOINT_COUNT, JointLimit
+from asimov_cli.model.joints import CLOUD_ANKLE_SPACE, JOINT_COUNT, JOINT_NAMES, JointLimit
 from asimov_cli.motion.joint_arrays import FloatArray, first_violation
-from asimov_cli.motion.plan_summary import JointRange, PeakSpeed, joint_ranges, summary
+from asimov_cli.motion.plan_summary import (
+    RAMP_AT_START,
+    JointRange,
+    PeakSpeed,
+    joint_ranges,
+    json_number,
+    peak_summary,
+    ranges_summary,
+)
 from asimov_cli.motion.start_pose import settled_start_pose
 from asimov_cli.motion.trajectory_file import Keyframes
 from asimov_cli.motion.trajectory_speed import (
@@ -101,8 +109,26 @@ class TrajectoryPlan:
         return self.ramp_s is not None
 
     def summary(self) -> dict[str, object]:
-        """The plan as JSON-ready data, for `--dry-run --json`."""
-        return summary(self)
+        """The plan as JSON-ready data, for `--dry-run --json` (floats rounded to 1 µrad / 1 µs)."""
+        return {
+            "file": str(self.source),
+            "keyframes": self.keyframe_count,
+            "joints": [JOINT_NAMES[j] for j in self.named],
+            "interp": str(self.interp),
+            "rate_hz": self.rate_hz,
+            "segment_count": self.segment_count,
+            "segment_duration_s": json_number(self.segment_duration_s),
+            "duration_s": json_number(self.duration_s),
+            "ramp_s": RAMP_AT_START if self.ramp_s is None else json_number(self.ramp_s),
+            "speed_fraction": self.speed_fraction,
+            "upper_only": self.upper_only,
+            "ankle_space": self.ankle_space,
+            "kp": None if self.kp is None else list(self.kp),
+            "kd": None if self.kd is None else list(self.kd),
+            "start_clamped": list(self.start_clamped),
+            "peak_speed": peak_summary(self.peak),
+            "ranges": ranges_summary(self.ranges),
+        }
 
 
 def _check_options(rate_hz: float, speed_fraction: float) -> None:
