@@ -23,15 +23,15 @@ the active alerts. Beyond that:
 from __future__ import annotations
 
 import random
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from asimov_cli.model.modes import RobotMode
-from asimov_cli.sim.config import POLICY_HZ, UINT32_MAX, UINT64_MAX
+from asimov_cli.sim.battery import Battery
+from asimov_cli.sim.config import POLICY_HZ, UINT32_MAX, UINT64_MAX, SimConfig
+from asimov_cli.sim.events import EdgeEvents
+from asimov_cli.wire import edge_cloud_pb2 as pb
 from asimov_cli.wire import robot_io
 from asimov_cli.wire import robot_io_pb2 as io
-
-if TYPE_CHECKING:
-    from asimov_cli.sim.robot import SimRobot
 
 _CONTROL_MODE: dict[RobotMode, io.ControlMode] = {
     RobotMode.DAMP: io.CONTROL_MODE_DAMP,
@@ -43,10 +43,26 @@ _CONTROL_MODE: dict[RobotMode, io.ControlMode] = {
 POLICY_PERIOD_US = round(1e6 / POLICY_HZ)
 
 
+class StateSource(Protocol):
+    """What a StateBuilder reads of the robot (`SimRobot` is one, never imported here)."""
+
+    @property
+    def config(self) -> SimConfig: ...
+    @property
+    def events(self) -> EdgeEvents: ...
+    @property
+    def battery(self) -> Battery: ...
+    @property
+    def reported_mode(self) -> RobotMode: ...
+    @property
+    def fw_time_us(self) -> int: ...
+    def make_telemetry(self) -> pb.EdgeTelemetry: ...
+
+
 class StateBuilder:
     """Turns the robot's state into RobotState frames; keeps the boot's epoch and sequences."""
 
-    def __init__(self, robot: SimRobot, rng: random.Random, epoch_rng: random.Random) -> None:
+    def __init__(self, robot: StateSource, rng: random.Random, epoch_rng: random.Random) -> None:
         self._robot = robot
         self._rng = rng
         self._epoch_rng = epoch_rng

@@ -14,13 +14,14 @@ commands (e.g. a velocity in DAMP) do not replace it.
 from __future__ import annotations
 
 import random
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import Protocol
 
 from asimov_cli.model.modes import RobotMode
+from asimov_cli.sim.body import Body
+from asimov_cli.sim.config import SimConfig
+from asimov_cli.sim.thermal import Thermal
 from asimov_cli.wire import edge_cloud_pb2 as pb
-
-if TYPE_CHECKING:
-    from asimov_cli.sim.robot import SimRobot
 
 # By name: FirmwareMode numbers differ from the command enum's (see model.modes).
 _FW_MODE: dict[RobotMode, pb.FirmwareMode] = {
@@ -37,10 +38,30 @@ VIDEO_FRAME_US = 33_333
 AUDIO_FRAME_US = 20_000
 
 
+class TelemetrySource(Protocol):
+    """What a TelemetryBuilder reads of the robot (`SimRobot` is one, never imported here)."""
+
+    @property
+    def config(self) -> SimConfig: ...
+    @property
+    def clock_us(self) -> Callable[[], int]: ...
+    @property
+    def body(self) -> Body: ...
+    @property
+    def thermal(self) -> Thermal: ...
+    @property
+    def mode(self) -> RobotMode: ...
+    @property
+    def fw_time_us(self) -> int: ...
+    @property
+    def error_flags(self) -> int: ...
+    def fall_alert(self) -> pb.FirmwareAlert | None: ...
+
+
 class TelemetryBuilder:
     """Turns the robot's state into wire frames with seeded sensor noise."""
 
-    def __init__(self, robot: SimRobot, rng: random.Random) -> None:
+    def __init__(self, robot: TelemetrySource, rng: random.Random) -> None:
         self._robot = robot
         self._rng = rng
         self.sequence = 0
