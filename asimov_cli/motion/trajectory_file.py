@@ -3,7 +3,7 @@
 `load_trajectory` reads and checks the whole file before anything could be
 sent: every problem is a `TrajectoryFileError` whose one-line message names
 the file, the line (CSV) or keyframe (JSON), and where they apply the joint,
-the value and the limit. The formats are described in the README.
+the value and the limit. The formats are described in docs/trajectories.md.
 
 Positions are in the space telemetry reports (`CLOUD_ANKLE_SPACE`): ankles as
 the motors L_Ankle_A/B and R_Ankle_A/B, checked both in motor range and as
