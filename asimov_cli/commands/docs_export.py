@@ -58,7 +58,7 @@ class CommandDoc:
     panels: tuple[tuple[str, tuple[ParamDoc, ...]], ...]
     commands: tuple[CommandDoc, ...]
     short_help: str
-    epilog: str | None
+    epilog: tuple[str, ...]
 
     @property
     def name(self) -> str:
@@ -97,7 +97,7 @@ def _command(command: Command, ctx: Context) -> CommandDoc:
         panels=_panels(command, ctx),
         commands=tuple(children),
         short_help=_plain(command, " ".join(short.split())),
-        epilog=" ".join(_paragraphs(command, command.epilog)) if command.epilog else None,
+        epilog=tuple(_paragraphs(command, command.epilog or "")),
     )
 
 
@@ -245,8 +245,8 @@ def _body(
         for child in command.commands:
             lines += [f"| [`{child.name}`]({link(child)}) | {_cell(child.short_help)} |"]
         lines += [""]
-    if command.epilog:
-        lines += [_block(command.epilog), ""]
+    for paragraph in command.epilog:
+        lines += [_block(paragraph), ""]
     return lines
 
 
