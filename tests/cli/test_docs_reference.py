@@ -11,6 +11,7 @@ import os
 import re
 import subprocess
 import sys
+from importlib.metadata import version
 from pathlib import Path
 from typing import Annotated
 
@@ -36,6 +37,7 @@ def test_committed_reference_matches_the_generator(tmp_path: Path) -> None:
         "docs/reference/ has other pages than the commands: run scripts/gen-docs"
     )
     for name, text in generated.items():
+        assert version("typer") not in text and version("rich") not in text, name
         assert committed[name] == text, (
             f"docs/reference/{name} is stale (a command, an option or a help text changed): "
             "run scripts/gen-docs"
