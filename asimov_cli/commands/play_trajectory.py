@@ -116,8 +116,9 @@ def play_trajectory(
     joints the file does not name hold where they are. Segments stream at
     --rate with no pause (the robot DAMPs 200 ms after the last one); at the
     end, and at once on Ctrl-C, SIGTERM, an error, stale telemetry or `asimov
-    stop`, STAND is sent. DAMP is never sent. A robot in DAMP is refused (exit 3)
-    unless --from-damp; one in MOVE always is.
+    stop`, STAND is sent. Ctrl-Z is a stop too: STAND, then exit 148 (no
+    trajectory resumes on `fg`). DAMP is never sent. A robot in DAMP is refused
+    (exit 3) unless --from-damp; one in MOVE always is.
     """
     from asimov_cli.motion.trajectory_speed import Interp
     from asimov_cli.motion.trajectory_stream import PlayOptions
@@ -143,7 +144,7 @@ def play_trajectory(
     if keyframes is None:
         return
     conn = connection_options(ctx, sends_commands=True)
-    run_motion(_play(conn, keyframes, options, as_json))
+    run_motion(_play(conn, keyframes, options, as_json), suspend_stops=True)
 
 
 def _load(

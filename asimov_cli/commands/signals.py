@@ -7,8 +7,15 @@ then runs to the end; further signals are ignored while it does, so an
 impatient second Ctrl-C cannot cut the final zero short (it is bounded by its
 own deadline). The exit code is 128 + the signal: 130, 143 and 129.
 
+A command that keeps the robot moving (walk, a streamed trajectory) passes
+`suspend_stops=True`: SIGTSTP (Ctrl-Z, `kill -TSTP`) is then one more of
+these signals. The motion ends as on Ctrl-C and the command exits 148 at
+once rather than stopping: a process frozen by job control would keep its
+robot session open with nobody watching, and `fg` could only end it anyway.
+
 The reading verbs (tail, record, stats) run this way too: their cleanup
-finishes a `--record` file, which a default SIGTERM would cut short.
+finishes a `--record` file, which a default SIGTERM would cut short. They
+keep the default suspend, as do the one-shot verbs (stand, stop, damp).
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from asimov_cli.session.errors import Interrupted
 T = TypeVar("T")
 
 MOTION_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+SUSPEND_SIGNALS = (signal.SIGTSTP,)
 
 
 _received: list[int] = []
@@ -44,12 +52,16 @@ def exit_code_for(error: BaseException) -> int:
     return code if isinstance(code, int) else 1
 
 
-def run_motion(coro: Coroutine[Any, Any, T]) -> T:
-    """Run a motion command's coroutine; a signal cancels it once and ends in Interrupted."""
-    return run_async(_guarded(coro))
+def run_motion(coro: Coroutine[Any, Any, T], *, suspend_stops: bool = False) -> T:
+    """Run a motion command's coroutine; a signal cancels it once and ends in Interrupted.
+
+    With `suspend_stops`, SIGTSTP does too (exit 148) instead of freezing a moving command.
+    """
+    signals = MOTION_SIGNALS + SUSPEND_SIGNALS if suspend_stops else MOTION_SIGNALS
+    return run_async(_guarded(coro, signals))
 
 
-async def _guarded(coro: Coroutine[Any, Any, T]) -> T:
+async def _guarded(coro: Coroutine[Any, Any, T], signals: tuple[int, ...]) -> T:
     import asyncio
 
     loop = asyncio.get_running_loop()
@@ -63,7 +75,7 @@ async def _guarded(coro: Coroutine[Any, Any, T]) -> T:
             received.append(signum)
             task.cancel()
 
-    for signum in MOTION_SIGNALS:
+    for signum in signals:
         loop.add_signal_handler(signum, on_signal, signum)
     try:
         return await coro
@@ -72,5 +84,5 @@ async def _guarded(coro: Coroutine[Any, Any, T]) -> T:
             raise Interrupted(received[0]) from None
         raise
     finally:
-        for signum in MOTION_SIGNALS:
+        for signum in signals:
             loop.remove_signal_handler(signum)

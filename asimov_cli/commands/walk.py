@@ -71,9 +71,10 @@ def walk(
     `asimov stand`). Velocities above the soft limits (the maker's SDK caps:
     0.4 m/s, 0.4 m/s, 0.8 rad/s) are refused unless raised with --max-*. The walk
     ends, with a zero velocity, at the end of the duration (exit 0), on Ctrl-C
-    (130), SIGTERM (143) or SIGHUP (129), when telemetry goes stale for 0.5 s or
-    the link is interrupted (1), and when `asimov stop` runs anywhere in the
-    room (4). Motion never resumes after a reconnect.
+    (130), SIGTERM (143) or SIGHUP (129), on Ctrl-Z (148: a suspend is a stop,
+    and the command exits rather than waiting for `fg`), when telemetry goes
+    stale for 0.5 s or the link is interrupted (1), and when `asimov stop` runs
+    anywhere in the room (4). Motion never resumes after a reconnect.
     """
     from asimov_cli.motion import walk as motion
 
@@ -85,7 +86,7 @@ def walk(
         soft = motion.SoftLimits.from_options(max_vx, max_vy, max_vyaw)
         velocity = soft.check(vx, vy, vyaw)
     conn = connection_options(ctx, sends_commands=True)
-    run_motion(_walk(conn, velocity, rate, seconds, as_json))
+    run_motion(_walk(conn, velocity, rate, seconds, as_json), suspend_stops=True)
 
 
 async def _walk(
