@@ -15,7 +15,9 @@ them) to a `Teleop`; its `run()` task does the sending:
   walk, with a zero; held keys are then latched and never resume by themselves;
 - nothing moves a robot in DAMP, and nothing is sent while telemetry is not fresh;
 - `close()` (leaving the dashboard) sends a zero if a velocity was held, and
-  waits for any zero still being delivered (send_final's retries).
+  waits for any zero still being delivered (send_final's retries);
+- `suspend()` (Ctrl-Z) does the same and latches every key, as a stop does:
+  after `fg` nothing moves until a key is pressed anew.
 
 What happened is kept in `status` (a TeleopStatus) for the dashboard to show.
 """
@@ -313,6 +315,20 @@ class Teleop:
         self._poke()
 
     # --------------------------------------------------------------- close
+    async def suspend(self) -> None:
+        """Before the process stops (Ctrl-Z): keys latched; a zero if a velocity was held.
+
+        Returns once every zero is delivered. No zero when nothing was held: a
+        velocity, even a zero, makes a standing robot walk.
+        """
+        self.keys.latch_all(self._clock())
+        if self._sent is not None:
+            self._end_motion("SUSPENDED (ctrl+z): zero sent; press a key to move again", "warning")
+        else:
+            self.status.say("SUSPENDED (ctrl+z): nothing was moving", "warning")
+            self._changed()
+        await self.settle()
+
     async def close(self) -> None:
         """Leaving: a zero if a velocity was held, then wait for every zero to be delivered."""
         if self._sent is not None:

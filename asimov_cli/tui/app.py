@@ -11,13 +11,22 @@ Leaving (ctrl+c or ctrl+q, SIGTERM, a link lost for good) goes through
 `leave()`: teleop sends its zero if a velocity was held, waits until it is
 delivered, and only then does the app exit, with `exit_code` and, for the
 command to raise once the terminal is restored, `exit_error`.
+
+Suspending (ctrl+z, which reaches the app as a key since the terminal is raw,
+or SIGTSTP from `kill -TSTP`) goes through `suspend_safely()` the same way:
+the zero first, every key latched, and only then Textual's own suspend, which
+stops drawing and stops the process. Textual's driver installs its SIGTSTP
+handler as the app starts, so the app takes it over once mounted; a handler
+installed by the command before the app runs would be replaced.
 """
 
 from __future__ import annotations
 
+import asyncio
+import signal
 import time
 from collections.abc import Callable
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from textual import events, on
 from textual.app import App, ComposeResult
@@ -83,6 +92,14 @@ class DashboardApp(App[int]):
         Binding("x", "damp", "DAMP (asks first)"),
         Binding("question_mark,f1", "help", "help", key_display="?"),
         Binding("ctrl+c,ctrl+q", "leave", "quit", priority=True, key_display="^c"),
+        Binding(
+            "ctrl+z",
+            "suspend_process",
+            "suspend (a zero first)",
+            show=False,
+            priority=True,
+            key_display="^z",
+        ),
     ]
 
     def __init__(
@@ -108,6 +125,8 @@ class DashboardApp(App[int]):
         self.exit_error: BaseException | None = None
         self.repaints = 0
         self._leaving = False
+        self._suspending = False
+        self._textual_suspend: Callable[[int, Any], object] | None = None
         self._key_times: dict[str, float] = {}
         self._panels: list[BoardPanel] = []
         if teleop is not None:
@@ -147,6 +166,7 @@ class DashboardApp(App[int]):
             self.run_worker(self.feed.events(), name="events", group="feed")
         if self.teleop is not None:
             self.run_worker(self.teleop.run(), name="teleop", group="teleop")
+        self._take_over_suspend()
 
     def repaint(self) -> None:
         """Draw every panel from the board (the timer calls this at `repaint_hz`)."""
@@ -281,6 +301,46 @@ class DashboardApp(App[int]):
     def action_help(self) -> None:
         """The help screen: every key, from BINDINGS."""
         self.push_screen(HelpScreen(self.BINDINGS, view_only=self.teleop is None))
+
+    # ---------------------------------------------------------- suspending
+    def _take_over_suspend(self) -> None:
+        """SIGTSTP goes through `suspend_safely`, not straight to the driver's handler."""
+        handler = signal.getsignal(signal.SIGTSTP)
+        if self.is_headless or not callable(handler):
+            return  # no driver that suspends (tests, a web driver): nothing to take over
+        self._textual_suspend = handler
+        asyncio.get_running_loop().add_signal_handler(
+            signal.SIGTSTP, lambda: self.call_next(self.suspend_safely)
+        )
+
+    def on_unmount(self) -> None:
+        if self._textual_suspend is not None:
+            self._textual_suspend = None
+            asyncio.get_running_loop().remove_signal_handler(signal.SIGTSTP)
+
+    def action_suspend_process(self) -> None:
+        """ctrl+z (and Textual's own suspend action): the zero first, then suspend."""
+        self.call_next(self.suspend_safely)
+
+    async def suspend_safely(self) -> None:
+        """Suspend the process as Textual does, once teleop's zero is delivered and keys latched.
+
+        Returns after `fg` (SIGCONT), with the keys still latched: nothing moves
+        until a key is pressed anew. Without a driver that suspends, teleop
+        still stops (the zero, the latch) and the app goes on.
+        """
+        if self._suspending or self._leaving:
+            return
+        self._suspending = True
+        try:
+            if self.teleop is not None:
+                await self.teleop.suspend()
+                self.repaint()
+            suspend = self._textual_suspend
+            if suspend is not None and not self._leaving:
+                suspend(signal.SIGTSTP, None)  # stops drawing, then the process, until SIGCONT
+        finally:
+            self._suspending = False
 
     # ------------------------------------------------------------ leaving
     async def action_leave(self) -> None:
