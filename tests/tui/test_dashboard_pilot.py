@@ -244,3 +244,25 @@ async def test_the_help_screen_lists_every_key() -> None:
             assert binding.description in shown  # type: ignore[union-attr]
         await dash.pilot.press("escape")
         assert not isinstance(dash.app.screen, HelpScreen)
+
+
+async def test_ctrl_z_sends_the_zero_and_latches_the_held_key() -> None:
+    # Headless there is no driver to stop the process: what runs before it does is all here.
+    async with dashboard() as dash:
+        hold = asyncio.create_task(dash.hold("w", 1.5))
+        await dash.until("driving", lambda: "v+0.20" in kinds(dash.robot.commands))
+        stopped = len(dash.robot.commands)
+        await dash.pilot.press("ctrl+z")
+        await dash.until("the zero", lambda: kinds(dash.robot.commands)[-1:] == ["zero"], 1.0)
+        await dash.until("shown", lambda: "SUSPENDED" in dash.text(TeleopPanel).plain, 1.0)
+        await hold  # repeats kept coming after the suspend, and moved nothing
+        assert kinds(dash.robot.commands)[stopped:] in (["zero"], ["v+0.20", "zero"])
+        assert dash.app.return_code is None  # still running
+
+
+async def test_ctrl_z_with_nothing_moving_sends_nothing() -> None:
+    async with dashboard() as dash:
+        await dash.pilot.press("ctrl+z")
+        await dash.until("shown", lambda: "SUSPENDED" in dash.text(TeleopPanel).plain, 1.0)
+        await dash.pilot.pause(0.3)
+        assert dash.robot.commands == []  # a zero would make the standing robot walk
