@@ -3,7 +3,8 @@
 The verb opens the session, builds the back-end (Teleop, Board) and hands it
 to the Textual app (asimov_cli/tui); what is shown and how keys drive lives there.
 SIGTERM, SIGHUP and SIGINT leave the app as its quit key does (a zero first,
-if a velocity was held), with the exit code 128 + the signal.
+if a velocity was held), with the exit code 128 + the signal. SIGTSTP is the
+app's own (tui/app.py): Textual's driver installs its handler as the app starts.
 """
 
 from __future__ import annotations
@@ -49,9 +50,10 @@ def dashboard(
     """Live view of the robot (joints, mode, alerts, IMU, diagnostics, link) with keyboard teleop.
 
     Keys: w/s forward/back, a/d left/right, q/e turn (or the arrows), +/- speed,
-    space STOP, t STAND, x DAMP (asks first), ? help, ctrl+c quit. A held key
-    re-sends its velocity at 10 Hz and stops within 0.3 s of its last repeat;
-    nothing moves while telemetry is stale. Temperature thresholds come from
+    space STOP, t STAND, x DAMP (asks first), ? help, ctrl+c quit, ctrl+z
+    suspend (a zero first; after `fg` nothing moves until a key is pressed
+    anew). A held key re-sends its velocity at 10 Hz and stops within 0.3 s of
+    its last repeat; nothing moves while telemetry is stale. Temperature thresholds come from
     dashboard.toml in the config directory. On --replay it is view-only and
     keeps the last state on screen when the recording ends. Exit 0 on quit, 1
     when the link is lost for good, 129/130/143 on a signal.

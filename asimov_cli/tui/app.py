@@ -313,7 +313,7 @@ class DashboardApp(App[int]):
             signal.SIGTSTP, lambda: self.call_next(self.suspend_safely)
         )
 
-    def on_unmount(self) -> None:
+    def _give_back_suspend(self) -> None:
         if self._textual_suspend is not None:
             self._textual_suspend = None
             asyncio.get_running_loop().remove_signal_handler(signal.SIGTSTP)
@@ -354,6 +354,13 @@ class DashboardApp(App[int]):
     def action_help_quit(self) -> None:
         """Textual's ctrl+c handler: here ctrl+c quits, as in every other asimov command."""
         self.call_next(self.leave, 0)
+
+    async def on_unmount(self) -> None:
+        # Textual unmounts the app before its driver stops drawing, on every way
+        # out: after leave() this finds nothing held, after a crash it sends the zero.
+        if self.teleop is not None:
+            await self.teleop.close()
+        self._give_back_suspend()
 
     async def leave(self, code: int, error: BaseException | None = None) -> None:
         """Stop teleop (a zero if a velocity was held, delivered), then exit with `code`."""

@@ -44,7 +44,7 @@ def test_a_suspended_walk_sends_its_zero_and_exits_148(tmp_path: Path, how: str)
             terminal.signal(signal.SIGTSTP)
         assert terminal.wait() == 148
     velocities = terminal.velocities()
-    assert velocities[0] == (pytest.approx(0.2), 0.0, 0.0)
+    assert velocities[0][0] == pytest.approx(0.2) and velocities[0][1:] == (0.0, 0.0)
     assert velocities[-1] == ZERO
     screen = terminal.output.decode(errors="replace")
     assert "walk: interrupted after" in screen and "zero velocity sent" in screen

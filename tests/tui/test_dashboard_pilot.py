@@ -266,3 +266,17 @@ async def test_ctrl_z_with_nothing_moving_sends_nothing() -> None:
         await dash.until("shown", lambda: "SUSPENDED" in dash.text(TeleopPanel).plain, 1.0)
         await dash.pilot.pause(0.3)
         assert dash.robot.commands == []  # a zero would make the standing robot walk
+
+
+async def test_a_crash_while_driving_still_sends_the_zero() -> None:
+    def broken(frame: object) -> None:
+        raise RuntimeError("a bug in a panel")
+
+    with pytest.raises(RuntimeError, match="a bug in a panel"):
+        async with dashboard() as dash:
+            dash.app.post_message(KeyReleased("w"))  # releases are real: w is held until one
+            await dash.pilot.press("w")
+            await dash.until("driving", lambda: "v+0.20" in kinds(dash.robot.commands))
+            dash.app.board.add_telemetry = broken  # type: ignore[method-assign]
+            await dash.until("the crash", lambda: dash.app.return_code is not None)
+    assert kinds(dash.robot.commands)[-1] == "zero"
