@@ -16,6 +16,7 @@ from asimov_protocol.v1 import edge_cloud_pb2 as maker
 from cli_helpers import FAST
 from terminal import CTRL_Z, Terminal
 
+from asimov_cli.commands.signals import run_motion
 from asimov_cli.tui.kitty import REPORT_EVENT_TYPES
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -65,11 +66,25 @@ def test_a_suspended_trajectory_sends_stand_and_exits_148(tmp_path: Path) -> Non
     assert "play-trajectory: interrupted after" in screen and "STAND sent" in screen
 
 
+def test_only_a_moving_command_takes_sigtstp_over() -> None:
+    # tail, stats, record, stand... keep the shell's own suspend. (In a pty of the
+    # test's own the child's process group is orphaned, so the kernel would drop
+    # a default stop: hence the disposition here, not a stopped child.)
+    async def disposition() -> object:
+        return signal.getsignal(signal.SIGTSTP)
+
+    default = signal.getsignal(signal.SIGTSTP)
+    assert run_motion(disposition()) == default
+    assert run_motion(disposition(), suspend_stops=True) != default
+    assert signal.getsignal(signal.SIGTSTP) == default  # given back on the way out
+
+
 # ---------------------------------------------------------------- dashboard
 @pytest.mark.parametrize("how", ["ctrl-z typed", "kill -TSTP"])
 def test_a_suspended_dashboard_zeroes_first_and_resumes_nothing(tmp_path: Path, how: str) -> None:
     with Terminal(tmp_path, [*FAST, "dashboard"]) as terminal:
         terminal.wait_for_output(REPORT_EVENT_TYPES.encode())
+        terminal.wait_for_output(b"FRESH")  # a key before fresh telemetry is refused, latched
         terminal.type(W_RELEASE + W_PRESS)  # w is held from now on, until released
         terminal.until("driving", lambda: moving(terminal))
 
