@@ -13,6 +13,7 @@ import fcntl
 import json
 import os
 import pty
+import re
 import signal
 import struct
 import subprocess
@@ -29,6 +30,7 @@ from asimov_protocol.v1 import edge_cloud_pb2 as maker
 TAP = Path(__file__).with_name("sim_tap.py")
 BOUND_S = 30.0  # a bound for a step that should take well under a second, never a claim
 CTRL_Z = "\x1a"
+_ESCAPE = re.compile(r"\x1b\[[0-9;?<>=:$]*[a-zA-Z~]|\x1b[=>]")
 
 
 def _take_the_terminal() -> None:
@@ -98,6 +100,10 @@ class Terminal:
         """`kill -SIG` from another shell."""
         self.process.send_signal(signum)
 
+    def text(self, since: int = 0) -> str:
+        """What the child wrote from byte `since` on, without escape sequences."""
+        return _ESCAPE.sub("", self.output[since:].decode(errors="replace"))
+
     def wait_for_output(self, marker: bytes) -> None:
         self.until(f"{marker!r} on the terminal", lambda: marker in self.output)
 
@@ -114,11 +120,15 @@ class Terminal:
         """Until the child exits; its exit code."""
         return self.process.wait(timeout=BOUND_S)
 
-    @staticmethod
-    def until(what: str, check: Callable[[], bool]) -> None:
+    def until(self, what: str, check: Callable[[], bool]) -> None:
+        """Poll `check` until true; past BOUND_S, fail saying what the robot and screen had."""
         deadline = time.monotonic() + BOUND_S
         while not check():
-            assert time.monotonic() < deadline, f"not within {BOUND_S:g} s: {what}"
+            if time.monotonic() > deadline:
+                raise AssertionError(
+                    f"not within {BOUND_S:g} s: {what}; velocities {self.velocities()[-6:]}, "
+                    f"screen ends {self.text()[-600:]!r}"
+                )
             time.sleep(0.02)
 
     # ------------------------------------------------------------ the robot side

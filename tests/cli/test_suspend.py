@@ -27,11 +27,23 @@ GRACE_S = 0.5  # room for a resumed motion to show itself; never asserted on
 # releases), then a press that holds w until its release, whatever the time.
 W_RELEASE = "\x1b[119;1:3u"
 W_PRESS = "\x1b[119;;119u"
-ALT_SCREEN_ON = b"\x1b[?1049h"
 
 
 def moving(terminal: Terminal) -> bool:
     return any(v != ZERO for v in terminal.velocities())
+
+
+def hold_w(terminal: Terminal) -> None:
+    """Hold w until a velocity goes out; again, as a user would, if a link blip latched it."""
+    before = len(terminal.velocities())
+    for _ in range(10):
+        terminal.type(W_RELEASE + W_PRESS)
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline:
+            if any(v != ZERO for v in terminal.velocities()[before:]):
+                return
+            time.sleep(0.02)
+    terminal.until("driving", lambda: False)  # fails, saying what the robot and screen had
 
 
 # ---------------------------------------------------------------- walk, play-trajectory
@@ -85,8 +97,7 @@ def test_a_suspended_dashboard_zeroes_first_and_resumes_nothing(tmp_path: Path, 
     with Terminal(tmp_path, [*FAST, "dashboard"]) as terminal:
         terminal.wait_for_output(REPORT_EVENT_TYPES.encode())
         terminal.wait_for_output(b"FRESH")  # a key before fresh telemetry is refused, latched
-        terminal.type(W_RELEASE + W_PRESS)  # w is held from now on, until released
-        terminal.until("driving", lambda: moving(terminal))
+        hold_w(terminal)  # held from now on, until released
 
         if how == "ctrl-z typed":
             terminal.type(CTRL_Z)  # a key in the app's raw terminal, not a signal
@@ -97,9 +108,10 @@ def test_a_suspended_dashboard_zeroes_first_and_resumes_nothing(tmp_path: Path, 
         at_suspend = terminal.velocities()
         assert at_suspend[0] != ZERO and at_suspend[-1] == ZERO
 
-        drawn = terminal.output.count(ALT_SCREEN_ON)
+        resumed_at = len(terminal.output)
         terminal.signal(signal.SIGCONT)  # `fg`
-        terminal.until("drawing again", lambda: terminal.output.count(ALT_SCREEN_ON) > drawn)
+        banner = "SUSPENDED (ctrl+z): zero sent; press a key to move again"
+        terminal.until("drawn again, saying so", lambda: banner in terminal.text(resumed_at))
         time.sleep(GRACE_S)
         terminal.type(W_PRESS)  # w again, never let go: still latched by the suspend
         time.sleep(GRACE_S)
@@ -107,8 +119,7 @@ def test_a_suspended_dashboard_zeroes_first_and_resumes_nothing(tmp_path: Path, 
         terminal.until("the marker", lambda: len(terminal.velocities()) > len(at_suspend))
         assert terminal.velocities()[len(at_suspend) :] == [ZERO]
 
-        terminal.type(W_RELEASE + W_PRESS)  # let go and pressed anew: it drives again
-        terminal.until("driving again", lambda: terminal.velocities()[-1] != ZERO)
+        hold_w(terminal)  # let go and pressed anew: it drives again
         terminal.type("\x03")  # ctrl+c
         assert terminal.wait() == 0
     assert terminal.velocities()[-1] == ZERO
