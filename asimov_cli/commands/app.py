@@ -77,8 +77,8 @@ app = typer.Typer(
     "environment variables, then a profile). Machine output (--json) goes to stdout, "
     "everything else to stderr.",
     epilog="Exit codes: 0 done, 1 error, 2 usage, 3 not reached, 4 cancelled or stopped by "
-    "`asimov stop`, 5 critical alert active (alerts), 129/130/143 ended by SIGHUP/Ctrl-C/SIGTERM "
-    "(after the robot was stopped), 141 output closed early.",
+    "`asimov stop`, 5 critical alert active (alerts), 129/130/143/148 ended by "
+    "SIGHUP/Ctrl-C/SIGTERM/Ctrl-Z (after the robot was stopped), 141 output closed early.",
     rich_markup_mode="rich",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
