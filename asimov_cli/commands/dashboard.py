@@ -53,10 +53,10 @@ def dashboard(
     space STOP, t STAND, x DAMP (asks first), ? help, ctrl+c quit, ctrl+z
     suspend (a zero first; after `fg` nothing moves until a key is pressed
     anew). A held key re-sends its velocity at 10 Hz and stops within 0.3 s of
-    its last repeat; nothing moves while telemetry is stale. Temperature thresholds come from
-    dashboard.toml in the config directory. On --replay it is view-only and
-    keeps the last state on screen when the recording ends. Exit 0 on quit, 1
-    when the link is lost for good, 129/130/143 on a signal.
+    its last repeat; nothing moves while telemetry is stale. Temperature
+    thresholds come from dashboard.toml in the config directory. On --replay it
+    is view-only and keeps the last state on screen when the recording ends.
+    Exit 0 on quit, 1 when the link is lost for good, 129/130/143 on a signal.
     """
     from asimov_cli.motion.walk import SoftLimits
 
