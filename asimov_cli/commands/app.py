@@ -1,8 +1,10 @@
 """The root `asimov` command: global connection options, `--version`, and the verbs.
 
-Each verb lives in its own module with a `register(app)` function. Verb modules
-import only typer, rich and the light layers at import time; the simulator,
-LiveKit and Textual load inside the command that needs them.
+Each verb lives in its own module with a `register(app)` function and a row in
+asimov_cli.commands.verbs; the root group (asimov_cli.commands.lazy_verbs)
+imports a verb's module only when that verb is used, so `asimov --help` loads
+none. Verb modules import only typer, rich and the light layers at import time;
+the simulator, LiveKit and Textual load inside the command that needs them.
 """
 
 from __future__ import annotations
@@ -13,32 +15,16 @@ from collections.abc import Sequence
 from typing import Annotated, Any, NoReturn
 
 import typer
-from typer.core import TyperGroup
 
 from asimov_cli import __version__
-from asimov_cli.commands import (
-    alerts,
-    damp,
-    dashboard,
-    diag,
-    options,
-    output,
-    play_trajectory,
-    record,
-    robots,
-    sim,
-    stand,
-    stats,
-    stop,
-    tail,
-    walk,
-)
+from asimov_cli.commands import options, output
+from asimov_cli.commands.lazy_verbs import LazyVerbGroup
 from asimov_cli.config import ConnectionFlags
 from asimov_cli.session.errors import AsimovError
 from asimov_cli.transports.process_exit import exit_process
 
 
-class _OneLineErrors(TyperGroup):
+class _OneLineErrors(LazyVerbGroup):
     """The root group: a usage error is one `asimov: error: ...` line on stderr and exit 2.
 
     Typer would draw a multi-line box (or click a usage block); an operator
@@ -84,23 +70,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
-
-for verb in (
-    tail,
-    alerts,
-    diag,
-    stats,
-    dashboard,
-    stand,
-    walk,
-    stop,
-    damp,
-    play_trajectory,
-    record,
-    sim,
-    robots,
-):
-    verb.register(app)
 
 
 def _show_version(value: bool) -> None:

@@ -84,8 +84,8 @@ _RUN_PROBE = (
 COMMAND_ONLY = {"asyncio", "google", "asimov_protocol", "tomllib", "numpy", "orjson"}
 
 
-def loaded_by_run(*args: str, env: dict[str, str] | None = None) -> set[str]:
-    """Every module in sys.modules when `asimov ARGS` ends (it must end with exit 0)."""
+def loaded_by_run(*args: str, env: dict[str, str] | None = None, code: int = 0) -> set[str]:
+    """Every module in sys.modules when `asimov ARGS` ends (it must end with exit `code`)."""
     result = subprocess.run(
         [sys.executable, "-c", _RUN_PROBE, *args],
         capture_output=True,
@@ -94,7 +94,7 @@ def loaded_by_run(*args: str, env: dict[str, str] | None = None) -> set[str]:
         check=False,
         env={**os.environ, **(env or {})},
     )
-    assert result.returncode == 0, result.stderr
+    assert result.returncode == code, result.stderr
     names: list[str] = json.loads(result.stderr.splitlines()[-1])
     return set(names)
 
@@ -130,3 +130,41 @@ def test_version_and_tab_load_neither_typer_nor_the_commands(
     loaded = loaded_by_run(*args, env=env)
     assert top_level(loaded) & (UI_PACKAGES | COMMAND_ONLY) == set()
     assert not any(name.startswith("asimov_cli.commands") for name in loaded)
+
+
+# The root help draws its Commands panel from the verbs' table: these, and no verb.
+ROOT_HELP_COMMANDS = {
+    "asimov_cli.commands",
+    "asimov_cli.commands.app",
+    "asimov_cli.commands.lazy_verbs",
+    "asimov_cli.commands.options",
+    "asimov_cli.commands.output",
+    "asimov_cli.commands.verbs",
+}
+
+
+def commands_loaded(loaded: set[str]) -> set[str]:
+    return {
+        name
+        for name in loaded
+        if name == "asimov_cli.commands" or name.startswith("asimov_cli.commands.")
+    }
+
+
+@pytest.mark.parametrize(("args", "code"), [(("--help",), 0), (("-h",), 0), ((), 2)])
+def test_root_help_loads_the_verb_table_and_no_verb(args: tuple[str, ...], code: int) -> None:
+    # `asimov` alone prints the same help, as a usage error.
+    assert commands_loaded(loaded_by_run(*args, code=code)) == ROOT_HELP_COMMANDS, (
+        "the root help loads a verb (or a helper of one): verbs load in lazy_verbs, by name"
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "verb"),
+    [(("stand", "--help"), "stand"), (("tail", "events", "--help"), "tail")],
+)
+def test_a_verbs_help_loads_that_verb_alone(args: tuple[str, ...], verb: str) -> None:
+    from asimov_cli.commands.verbs import VERBS
+
+    loaded = loaded_by_run(*args)
+    assert {v.module for v in VERBS} & loaded == {f"asimov_cli.commands.{verb}"}
