@@ -18,6 +18,7 @@ import typer
 import typer.main
 from typer.core import TyperCommand, TyperGroup
 
+from asimov_cli.commands.help_classes import Command, Group
 from asimov_cli.commands.verbs import VERBS, Verb
 
 if TYPE_CHECKING:
@@ -66,7 +67,7 @@ class VerbCommands(MutableMapping[str, "ClickCommand"]):
         return TyperCommand(verb.name, help=verb.summary, rich_help_panel=verb.panel)
 
 
-class LazyVerbGroup(TyperGroup):
+class LazyVerbGroup(Group):
     """A Typer group whose commands are the rows of `verbs`, each imported when first used."""
 
     verbs: tuple[Verb, ...] = VERBS
@@ -104,14 +105,27 @@ def build_verb(verb: Verb, *, rich_markup_mode: MarkupMode, suggest_commands: bo
     """Import `verb.module`, let it register on a Typer app of its own, and build its command.
 
     The command is built as Typer builds a root app's sub-commands (the same
-    markup mode and suggestions).
+    markup mode and suggestions), with the classes of help_classes wherever the
+    verb chose none.
     """
     register: Callable[[typer.Typer], None] = importlib.import_module(verb.module).register
     holder = typer.Typer(
         rich_markup_mode=rich_markup_mode, suggest_commands=suggest_commands, add_completion=False
     )
     register(holder)
+    _default_classes(holder)
     commands = typer.main.get_group(holder).commands
     if list(commands) != [verb.name]:  # a wiring bug: the table and the module disagree
         raise RuntimeError(f"{verb.module}.register added {list(commands)}, not [{verb.name!r}]")
     return commands[verb.name]
+
+
+def _default_classes(app: typer.Typer) -> None:
+    for command in app.registered_commands:
+        if command.cls in (None, TyperCommand):  # Typer's default: the verb chose none
+            command.cls = Command
+    for group in app.registered_groups:
+        if typer.main.solve_typer_info_defaults(group).cls in (None, TyperGroup):
+            group.cls = Group
+        if group.typer_instance is not None:
+            _default_classes(group.typer_instance)

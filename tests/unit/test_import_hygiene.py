@@ -136,6 +136,7 @@ def test_version_and_tab_load_neither_typer_nor_the_commands(
 ROOT_HELP_COMMANDS = {
     "asimov_cli.commands",
     "asimov_cli.commands.app",
+    "asimov_cli.commands.help_classes",
     "asimov_cli.commands.lazy_verbs",
     "asimov_cli.commands.options",
     "asimov_cli.commands.output",
