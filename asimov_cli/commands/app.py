@@ -19,7 +19,6 @@ import typer
 from asimov_cli import __version__
 from asimov_cli.commands import options, output
 from asimov_cli.commands.lazy_verbs import LazyVerbGroup
-from asimov_cli.config import ConnectionFlags
 from asimov_cli.session.errors import AsimovError
 from asimov_cli.transports.process_exit import exit_process
 
@@ -122,6 +121,8 @@ def root(
     """Teleop and inspect the Asimov humanoid robot."""
     if ctx.resilient_parsing:  # shell completion: no files, no errors
         return
+    from asimov_cli.config import ConnectionFlags  # not needed by `asimov --help`
+
     output.configure_logging(verbose)
     flags = ConnectionFlags(
         sim=sim,

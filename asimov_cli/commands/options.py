@@ -4,20 +4,22 @@ The root callback turns them into a `ConnectionOptions` (asimov_cli.config)
 in `ctx.obj`; each command reads it back with `connection_options(ctx)`, which
 also raises any error the options had (deferred so `--help` always works).
 Reachability is checked later, by `open_session`, so a command's own input
-errors come first.
+errors come first. The resolution (asimov_cli.config, the profile file) loads
+when the root callback runs: `asimov --help` only needs the option tables.
 """
 
 from __future__ import annotations
 
 import os
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from asimov_cli.commands.output import user_errors
-from asimov_cli.config import ConnectionFlags, ConnectionOptions, resolve_connection
-from asimov_cli.profiles import load_profile_file, profile_path
 from asimov_cli.session.errors import AsimovError, ReadOnlySource
+
+if TYPE_CHECKING:
+    from asimov_cli.config import ConnectionFlags, ConnectionOptions
 
 _DEFERRED_ERROR = "asimov.connection_error"
 CONNECTION = "Connection"
@@ -201,6 +203,9 @@ AllowVersionSkew = Annotated[
 
 def build_connection_options(flags: ConnectionFlags) -> ConnectionOptions:
     """Resolve `flags` against the environment and the profile file (unvalidated)."""
+    from asimov_cli.config import resolve_connection
+    from asimov_cli.profiles import load_profile_file, profile_path
+
     env = dict(os.environ)
     uses_profiles = not flags.sim and flags.replay is None
     profile_file = load_profile_file(profile_path(env)) if uses_profiles else None
@@ -219,6 +224,8 @@ def connection_options(ctx: typer.Context, *, sends_commands: bool = False) -> C
     here with its one-line error and exit code 2, as does a command that
     `sends_commands` given a recording (`--replay`) as its robot.
     """
+    from asimov_cli.config import ConnectionOptions
+
     error = ctx.meta.get(_DEFERRED_ERROR)
     if isinstance(error, AsimovError):
         with user_errors():

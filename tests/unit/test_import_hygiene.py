@@ -107,6 +107,9 @@ def test_help_loads_typer_and_rich_but_nothing_a_command_needs() -> None:
     )
     assert "asimov_cli.session.session" not in loaded
     assert "asimov_cli.wire.codec" not in loaded
+    # Resolving the connection options is the root callback's work; help never runs it.
+    assert "asimov_cli.config" not in loaded
+    assert "asimov_cli.profiles" not in loaded
 
 
 @pytest.mark.parametrize(
