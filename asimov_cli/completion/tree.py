@@ -1,6 +1,6 @@
 """The command tree that TAB completion answers from without importing Typer.
 
-GENERATED from asimov_cli.commands.app by scripts/gen-completions (Typer 0.29.3).
+GENERATED from asimov_cli.commands.app by scripts/gen-completions (Typer 0.29.5).
 Do not edit: run scripts/gen-completions after changing a command, an option or a
 help text; tests/cli/test_completions.py fails until then.
 """
@@ -12,7 +12,7 @@ TYPE_CHECKING = False
 if TYPE_CHECKING:
     from asimov_cli.completion.engine import Node
 
-TYPER_VERSION = '0.29.3'
+TYPER_VERSION = '0.29.5'
 
 ROOT: Node = {
     'name': 'asimov',
