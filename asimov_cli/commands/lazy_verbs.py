@@ -1,11 +1,12 @@
 """The root group: it lists the verbs from a table and loads a verb's module when it is used.
 
 Importing every verb and building its Typer command was the part of `asimov
---help` that grew with each verb (about 2 ms of CPU a verb). Now the root help renders
-its Commands panel from asimov_cli.commands.verbs, and a verb's module is
-imported, registered and built the first time Click asks for that command by
-name: to run it, to show its `--help`, or to complete its words when Typer
-answers a TAB. Listing (`asimov --help`, `asimov` alone) asks for none.
+--help` that grew with each verb: 2 to 4 ms of CPU a verb (bench/help_cost.py).
+Now the root help draws its Commands panel from asimov_cli.commands.verbs, and
+a verb's module is imported, registered and built the first time Click asks
+for that command by name: to run it, to show its `--help`, or to complete its
+words when Typer answers a TAB. Listing (`asimov --help`, `asimov` alone) asks
+for none.
 """
 
 from __future__ import annotations
@@ -33,7 +34,10 @@ class VerbCommands(MutableMapping[str, "ClickCommand"]):
     """The group's `commands`: every verb's name at once, its command built on first use."""
 
     def __init__(
-        self, verbs: tuple[Verb, ...], load: Callable[[Verb], ClickCommand], given: dict[str, Any]
+        self,
+        verbs: tuple[Verb, ...],
+        load: Callable[[Verb], ClickCommand],
+        given: dict[str, ClickCommand],
     ) -> None:
         self._verbs = {verb.name: verb for verb in verbs}
         self._load = load
