@@ -43,7 +43,7 @@ def play_trajectory(
     file: Annotated[
         Path | None,
         typer.Argument(
-            metavar="FILE", help="Keyframes: .json or .csv (see the README for the schema)."
+            metavar="FILE", help="Keyframes: .json or .csv (the format: docs/trajectories.md)."
         ),
     ] = None,
     rate: Annotated[
