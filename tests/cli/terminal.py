@@ -19,13 +19,13 @@ import struct
 import subprocess
 import sys
 import termios
-import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
 
 from asimov_protocol.v1 import edge_cloud_pb2 as maker
+from pty_output import PtyOutput
 
 TAP = Path(__file__).with_name("sim_tap.py")
 BOUND_S = 30.0  # a bound for a step that should take well under a second, never a claim
@@ -62,19 +62,12 @@ class Terminal:
         )
         os.close(slave)
         self.master = master
-        self.output = b""
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
+        self._screen = PtyOutput(master)
 
-    def _read(self) -> None:
-        while True:
-            try:
-                data = os.read(self.master, 65536)
-            except OSError:  # EIO: the child's side is closed
-                return
-            if not data:
-                return
-            self.output += data
+    @property
+    def output(self) -> bytes:
+        """Everything the child wrote to the terminal so far."""
+        return self._screen.output
 
     def __enter__(self) -> Terminal:
         return self
@@ -88,7 +81,7 @@ class Terminal:
         if self.process.poll() is None:  # the test failed on the way: no child outlives it
             self.process.kill()
             self.process.wait()
-        self._reader.join(timeout=5)
+        self._screen.join(timeout=5)
         os.close(self.master)
 
     # ------------------------------------------------------------ the terminal side

@@ -11,11 +11,11 @@ import subprocess
 import sys
 import termios
 import textwrap
-import threading
 import time
 from pathlib import Path
 
 import pytest
+from pty_output import PtyOutput
 
 from asimov_cli.tui.kitty import NO_KITTY_ENV, REPORT_EVENT_TYPES
 
@@ -54,24 +54,8 @@ PROBE_APP = textwrap.dedent(
 )
 
 
-class TerminalSide:
+class TerminalSide(PtyOutput):
     """The terminal's end of a pty: collects everything the app writes."""
-
-    def __init__(self, master: int) -> None:
-        self.master = master
-        self.output = b""
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        while True:
-            try:
-                data = os.read(self.master, 65536)
-            except OSError:  # EIO: the app's side is closed
-                return
-            if not data:
-                return
-            self.output += data
 
     def wait_for(self, marker: bytes, timeout: float = 10.0) -> None:
         deadline = time.monotonic() + timeout
@@ -84,7 +68,7 @@ class TerminalSide:
         time.sleep(0.05)
 
     def finish(self) -> None:
-        self._reader.join(timeout=5)
+        self.join(timeout=5)
 
 
 def run_probe(tmp_path: Path, mode: str) -> tuple[bytes, list[list[str]], int]:
