@@ -11,15 +11,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Hashable
-from typing import ClassVar
+from typing import ClassVar, Self
 
 from rich.console import OverflowMethod
 from rich.text import Span, Text
+from textual.geometry import Region
+from textual.strip import Strip
+from textual.visual import Visual, VisualType, visualize
 from textual.widgets import Static
 
 from asimov_cli.model.state import LinkHealth
 from asimov_cli.model.text import escape_control
 from asimov_cli.tui.board import Board
+from asimov_cli.tui.widgets.lines import PanelLines
 
 INVALID_STYLE = "bold magenta"
 LABEL_STYLE = "bold"
@@ -152,6 +156,10 @@ class BoardPanel(Static):
     everything else it shows (numbers, ages). The panel is rebuilt when the
     urgent key changes, or when the view key changes and the last rebuild is
     at least REFRESH_S old; otherwise `show` costs next to nothing.
+
+    A rebuilt panel redraws only the lines that changed (`PanelLines`), and
+    lays the screen out again only when its height can have changed: Textual
+    would redraw the whole panel, and drawing is what a watcher pays for.
     """
 
     PANEL_ID: ClassVar[str] = ""
@@ -165,12 +173,17 @@ class BoardPanel(Static):
     a calm panel that redraws its numbers twice a second reads better too."""
 
     def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        # Before Static's __init__: Textual may refresh the widget while making it.
+        self._text = Text()
+        self._visual: Visual | None = None
+        self._lines = PanelLines()
+        self._drawing: bool | None = None  # during render_lines: whether lines are drawn here
         super().__init__("", id=id or self.PANEL_ID, classes=classes, markup=False)
         self.border_title = self.TITLE
         self._urgent_shown: Hashable = object()
         self._shown_key: Hashable = object()
         self._built_at: float | None = None
-        self._shape: tuple[int, ...] = ()
+        self._shape: Hashable = None
 
     def show(self, board: Board, now_mono: float) -> None:
         """Re-render from `board` as of `now_mono`, unless nothing shown has changed."""
@@ -187,12 +200,92 @@ class BoardPanel(Static):
         if key == self._shown_key:
             return
         self._urgent_shown, self._shown_key, self._built_at = urgent, key, now_mono
-        text = self._build(board, now_mono)
+        self._draw(self._build(board, now_mono))
+
+    def _draw(self, text: Text) -> None:
+        """Show `text`: only its changed lines when the panel keeps its height, else all of it."""
+        width = self.content_size.width
+        lines = self._lines
+        fitted = lines.fits(width)
+        self._text, self._visual = text, None
+        changed = lines.replace(text)
+        if changed is not None and fitted and lines.fits(width):
+            # As many lines as before, none wrapped: the same height, no layout.
+            if changed:
+                self.refresh(*(Region(0, y, width, 1) for y in changed))
+            return
         # A relayout of the screen costs more than the update itself: only when
-        # the panel's shape (its lines and their lengths) changed.
-        shape = tuple(len(line) for line in text.plain.split("\n"))
-        self.update(text, layout=shape != self._shape)
+        # the panel's height can have changed (a line more or less, or a
+        # wrapped line of another length).
+        shape = lines.shape(width)
+        self.refresh(layout=shape != self._shape)
         self._shape = shape
+
+    @property
+    def content(self) -> VisualType:
+        """The Text the panel shows."""
+        return self._text
+
+    @content.setter
+    def content(self, content: VisualType) -> None:
+        self.update(content)
+
+    @property
+    def visual(self) -> Visual:
+        """The panel's text as Textual's Content (made only when Textual asks for it)."""
+        if self._visual is None:
+            self._visual = visualize(self, self._text, markup=False)
+        return self._visual
+
+    def update(self, content: VisualType = "", *, layout: bool = True) -> None:
+        """Show `content` (Text, or a plain string) in full."""
+        if not isinstance(content, (Text, str)):
+            raise TypeError(f"a board panel shows Rich Text, not {type(content).__name__}")
+        text = content if isinstance(content, Text) else Text(content)
+        self._text, self._visual = text, None
+        self._lines.replace(text)
+        self.refresh(layout=layout)
+
+    def refresh(
+        self,
+        *regions: Region,
+        repaint: bool = True,
+        layout: bool = False,
+        recompose: bool = False,
+    ) -> Self:
+        """Textual's refresh; a whole-widget repaint draws every line again."""
+        if repaint and not regions:
+            self._lines.forget_strips()
+        return super().refresh(*regions, repaint=repaint, layout=layout, recompose=recompose)
+
+    def render_lines(self, crop: Region) -> list[Strip]:
+        """Textual's rendering of the rows in `crop`, deciding once how its lines are drawn."""
+        self._drawing = self._draws_lines()
+        try:
+            return super().render_lines(crop)
+        finally:
+            self._drawing = None
+
+    def render_line(self, y: int) -> Strip:
+        """Row `y` of the content: the line's own Strip, or Textual's drawing where it wraps."""
+        drawing = self._drawing if self._drawing is not None else self._draws_lines()
+        if not drawing:
+            return super().render_line(y)
+        lines = self._lines
+        if y >= len(lines.lines):
+            return Strip.blank(self.size.width, self.visual_style.rich_style)
+        return lines.strip(y, self.visual_style)
+
+    def _draws_lines(self) -> bool:
+        """True when each line is drawn as it is: it fits, left-aligned, unpadded, unselected."""
+        styles = self.styles
+        return (
+            self._lines.fits(self.size.width)
+            and self.text_selection is None
+            and styles.text_align in ("left", "start")
+            and styles.content_align == ("left", "top")
+            and styles.line_pad == 0
+        )
 
     def _urgent_key(self, board: Board, now_mono: float) -> Hashable:
         """What must show at once when it changes; by default nothing."""
