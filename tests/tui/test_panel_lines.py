@@ -6,9 +6,11 @@ from __future__ import annotations
 import io
 import sys
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.text import Text
+from textual.app import App, ComposeResult
 from textual.pilot import Pilot
 from textual.visual import Visual, visualize
 
@@ -25,7 +27,7 @@ from frames import WALL_US, frame  # tests/unit's hand-made frames
 SIZE = (120, 40)
 
 
-def screen_ansi(app: DashboardApp) -> str:
+def screen_ansi(app: App[Any]) -> str:
     """The screen as a terminal would show it, colours and all (ANSI codes)."""
     console = Console(
         width=app.size.width, file=io.StringIO(), record=True, color_system="truecolor"
@@ -34,16 +36,21 @@ def screen_ansi(app: DashboardApp) -> str:
     return console.export_text(styles=True)
 
 
-def rows_of(app: DashboardApp, panel: type[BoardPanel]) -> list[str]:
-    """The screen rows inside `panel`'s border, as plain text."""
+def screen_text(app: App[Any]) -> str:
+    """The screen as plain text."""
     console = Console(width=app.size.width, file=io.StringIO(), record=True)
     console.print(app.screen._compositor.render_update(full=True))
-    screen = console.export_text().splitlines()
+    return console.export_text()
+
+
+def rows_of(app: DashboardApp, panel: type[BoardPanel]) -> list[str]:
+    """The screen rows inside `panel`'s border, as plain text."""
+    screen = screen_text(app).splitlines()
     region = app.query_one(panel).content_region
     return [row[region.x : region.right] for row in screen[region.y : region.bottom]]
 
 
-async def drawn_as_a_whole_redraw_draws(app: DashboardApp, pilot: Pilot[int]) -> None:
+async def drawn_as_a_whole_redraw_draws(app: App[Any], pilot: Pilot[Any]) -> None:
     """What is on screen now equals the screen after every panel is redrawn whole."""
     await pilot.pause()
     shown = screen_ansi(app)
@@ -120,6 +127,58 @@ async def test_each_line_is_drawn_as_textual_draws_the_whole_text() -> None:
             assert [panel.render_line(y) for y in range(len(whole))] == whole, panel.id
 
 
+class TextPanel(BoardPanel):
+    """A panel that shows whatever text it is given."""
+
+    TITLE = "Text"
+
+    def __init__(self) -> None:
+        super().__init__(id="text")
+        self.text = Text()
+
+    def _view_key(self, board: Board, now_mono: float) -> object:
+        return self.text
+
+    def _build(self, board: Board, now_mono: float) -> Text:
+        return self.text
+
+
+class TextApp(App[None]):
+    def compose(self) -> ComposeResult:
+        yield TextPanel()
+
+
+def odd_text(word: str, style: str) -> Text:
+    """Lines of every kind: styled, overlapping spans, wrapped, empty, a tab, a wide character."""
+    text = Text("plain ", style="italic")
+    text.append(word, style=style).append(" end")
+    text.append("\n" + "a long line that wraps " * 4 + word, style="yellow")
+    text.append("\n\ntab\there ").append("全角", style="bold")
+    text.stylize("underline", 2, 12)
+    return text.append(f"\nlast {word}")
+
+
+async def test_wrapped_empty_and_wide_lines_are_drawn_as_textual_draws_them() -> None:
+    app = TextApp()
+    async with app.run_test(size=(40, 20)) as pilot:
+        panel = app.query_one(TextPanel)
+        for at, (word, style) in enumerate((("one", "red"), ("two", "red"), ("two", "bold"))):
+            panel.text = odd_text(word, style)
+            panel.show(Board(), float(at))
+            await pilot.pause()
+            width = panel.size.width
+            whole = Visual.to_strips(
+                panel, visualize(panel, panel.text, markup=False), width, None, panel.visual_style
+            )
+            assert [panel.render_line(y) for y in range(len(whole))] == whole
+            rows = screen_text(app).splitlines()  # the panel has no border here
+            assert rows[0].startswith(f"plain {word} end") and rows[3].startswith(
+                f"that wraps {word}"
+            )
+            assert rows[5].startswith("tab     here 全角") and rows[6].startswith(f"last {word}")
+            await drawn_as_a_whole_redraw_draws(app, pilot)
+
+
 def test_the_rows_that_changed_are_those_whose_text_or_style_changed() -> None:
     lines = PanelLines()
     assert lines.replace(Text("mode STAND\nseq 1")) is None  # the first text: all of it
@@ -129,4 +188,3 @@ def test_the_rows_that_changed_are_those_whose_text_or_style_changed() -> None:
     assert lines.replace(Text("mode ").append("STAND", "bold").append("\nseq 2")) == [0, 1]
     assert lines.replace(Text("mode ").append("STAND", "bold cyan").append("\nseq 2")) == [0]
     assert lines.replace(Text("mode DAMP\nseq 2\nnew")) is None  # a line more
-    assert lines.fits(9) and not lines.fits(8)

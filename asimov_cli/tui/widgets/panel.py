@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Hashable
+from itertools import accumulate
 from typing import ClassVar, Self
 
 from rich.console import OverflowMethod
@@ -183,7 +184,7 @@ class BoardPanel(Static):
         self._urgent_shown: Hashable = object()
         self._shown_key: Hashable = object()
         self._built_at: float | None = None
-        self._shape: Hashable = None
+        self._height: tuple[int, int] | None = None  # (width, rows) when last drawn whole
 
     def show(self, board: Board, now_mono: float) -> None:
         """Re-render from `board` as of `now_mono`, unless nothing shown has changed."""
@@ -203,23 +204,24 @@ class BoardPanel(Static):
         self._draw(self._build(board, now_mono))
 
     def _draw(self, text: Text) -> None:
-        """Show `text`: only its changed lines when the panel keeps its height, else all of it."""
+        """Show `text`: only its changed lines when the panel keeps its rows, else all of it."""
         width = self.content_size.width
         lines = self._lines
-        fitted = lines.fits(width)
-        self._text, self._visual = text, None
+        before = list(lines.rows(self, width)) if width else None
         changed = lines.replace(text)
-        if changed is not None and fitted and lines.fits(width):
-            # As many lines as before, none wrapped: the same height, no layout.
+        self._text, self._visual = text, None
+        after = lines.rows(self, width) if width else None
+        if changed is not None and after is not None and after == before:
+            # Every line takes the rows it took: redraw the changed ones, no layout.
             if changed:
-                self.refresh(*(Region(0, y, width, 1) for y in changed))
+                starts = list(accumulate(after, initial=0))
+                self.refresh(*(Region(0, starts[y], width, after[y]) for y in changed))
             return
         # A relayout of the screen costs more than the update itself: only when
-        # the panel's height can have changed (a line more or less, or a
-        # wrapped line of another length).
-        shape = lines.shape(width)
-        self.refresh(layout=shape != self._shape)
-        self._shape = shape
+        # the panel's height changed.
+        height = None if after is None else (width, sum(after))
+        self.refresh(layout=height is None or height != self._height)
+        self._height = height
 
     @property
     def content(self) -> VisualType:
@@ -267,20 +269,17 @@ class BoardPanel(Static):
             self._drawing = None
 
     def render_line(self, y: int) -> Strip:
-        """Row `y` of the content: the line's own Strip, or Textual's drawing where it wraps."""
+        """Row `y` of the content, from its line's own rows."""
         drawing = self._drawing if self._drawing is not None else self._draws_lines()
         if not drawing:
             return super().render_line(y)
-        lines = self._lines
-        if y >= len(lines.lines):
-            return Strip.blank(self.size.width, self.visual_style.rich_style)
-        return lines.strip(y, self.visual_style)
+        return self._lines.strip(self, y)
 
     def _draws_lines(self) -> bool:
-        """True when each line is drawn as it is: it fits, left-aligned, unpadded, unselected."""
+        """True when the panel's lines are drawn one by one: left-aligned, unpadded, unselected."""
         styles = self.styles
         return (
-            self._lines.fits(self.size.width)
+            bool(self._lines.lines)
             and self.text_selection is None
             and styles.text_align in ("left", "start")
             and styles.content_align == ("left", "top")
