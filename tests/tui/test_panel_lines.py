@@ -18,7 +18,8 @@ from asimov_cli.model.state import EventFrame
 from asimov_cli.tui.app import DashboardApp
 from asimov_cli.tui.board import Board
 from asimov_cli.tui.widgets import AlertsPanel, BoardPanel, LinkPanel, ModePanel
-from asimov_cli.tui.widgets.lines import PanelLines
+from asimov_cli.tui.widgets.lines import PanelLines, line_key
+from asimov_cli.tui.widgets.panel import Lines
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "unit"))
@@ -188,3 +189,21 @@ def test_the_rows_that_changed_are_those_whose_text_or_style_changed() -> None:
     assert lines.replace(Text("mode ").append("STAND", "bold").append("\nseq 2")) == [0, 1]
     assert lines.replace(Text("mode ").append("STAND", "bold cyan").append("\nseq 2")) == [0]
     assert lines.replace(Text("mode DAMP\nseq 2\nnew")) is None  # a line more
+
+
+def test_a_builders_lines_are_those_its_text_splits_into() -> None:
+    def keys(lines: list[Text]) -> list[object]:
+        return [line_key(line) for line in lines]
+
+    for newline in ("\n", "\nbold heading"):  # a newline of its own, or inside a piece
+        out = Lines(no_wrap=True, overflow="crop")
+        out.add("joint", "bold")
+        out.add(" pos")
+        out.add(newline)
+        out.add("L_Knee", "underline")
+        out.add_text(Text(" 0.5", style="red"))
+        out.add("\n")
+        out.add("\n")
+        out.add("last", "dim")
+        text = out.text()
+        assert keys(out.lines()) == keys(list(text.split("\n", allow_blank=True)))

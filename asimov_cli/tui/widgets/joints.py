@@ -68,6 +68,7 @@ class JointsPanel(BoardPanel):
         super().__init__(id=id, classes=classes)
         self._sparks_for = -1
         self._sparks: list[str] = [" " * SPARK_WIDTH] * JOINT_COUNT
+        self._compact_now: bool | None = None
 
     def _urgent_key(self, board: Board, now_mono: float) -> Hashable:
         joints = board.joints
@@ -82,20 +83,32 @@ class JointsPanel(BoardPanel):
     def _view_key(self, board: Board, now_mono: float) -> Hashable:
         return (board.frames, board.temp_history.samples)
 
+    def on_resize(self) -> None:
+        self._compact_now = None  # the container may have changed too
+
     def _compact(self) -> bool:
         """True when the panel is too short for the limb heading rows (e.g. 30 rows)."""
-        # The room the container gives, not the panel's own height: with
-        # `height: auto` that would follow whichever layout was drawn last.
-        parent = self.parent
-        if not isinstance(parent, Widget):
-            return False
-        room = parent.content_size.height - self.styles.gutter.height
-        return 0 < room < FULL_LINES
+        if self._compact_now is None:
+            # The room the container gives, not the panel's own height: with
+            # `height: auto` that would follow whichever layout was drawn last.
+            parent = self.parent
+            if not isinstance(parent, Widget):
+                return False
+            room = parent.content_size.height - self.styles.gutter.height
+            self._compact_now = 0 < room < FULL_LINES
+        return self._compact_now
 
     def _build(self, board: Board, now_mono: float) -> Text:
+        return self._table(board).text()
+
+    def _build_lines(self, board: Board, now_mono: float) -> tuple[Text, list[Text] | None]:
+        table = self._table(board)  # its lines come from the builder: no Text.split
+        return table.text(), table.lines()
+
+    def _table(self, board: Board) -> Lines:
         sparks = self._sparklines(board)
         compact = self._compact()
-        out = Lines()
+        out = Lines(no_wrap=True, overflow="crop")
         header = f"{'joint':<{NAME_WIDTH}} {'pos':>6} {'vel':>6} {'amp':>5} {'°C':>5}  history"
         out.add(header, LABEL_STYLE)
         for limb, indices in LIMBS:
@@ -109,7 +122,7 @@ class JointsPanel(BoardPanel):
                 out.add(f"{JOINT_NAMES[index]:<{NAME_WIDTH}}", LIMB_END_STYLE if last else "")
                 self._row(board, index, sparks[index], out)
         self._note_bad_arrays(board, out)
-        return out.text(no_wrap=True, overflow="crop")
+        return out
 
     @staticmethod
     def _row(board: Board, index: int, spark: str, out: Lines) -> None:

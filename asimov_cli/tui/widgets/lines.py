@@ -54,9 +54,13 @@ class PanelLines:
         self._style: Style | None = None
         self._drawer = LineDrawer()
 
-    def replace(self, text: Text) -> list[int] | None:
-        """Take the new text; the lines whose content changed, or None if the line count did."""
-        lines = list(text.split("\n", allow_blank=True))
+    def replace(self, text: Text, lines: list[Text] | None = None) -> list[int] | None:
+        """Take the new text (and its `lines`, when the caller has them split already).
+
+        Returns the lines whose content changed, or None if the line count did.
+        """
+        if lines is None:
+            lines = list(text.split("\n", allow_blank=True))
         keys = [line_key(line) for line in lines]
         changed: list[int] | None = None
         if len(keys) == len(self._keys):

@@ -124,10 +124,15 @@ class Lines:
     program made (names, numbers) or text already passed through `safe`.
     """
 
-    def __init__(self) -> None:
+    def __init__(
+        self, *, no_wrap: bool | None = None, overflow: OverflowMethod | None = None
+    ) -> None:
+        self.no_wrap, self.overflow = no_wrap, overflow
         self._parts: list[str] = []
         self._spans: list[Span] = []
         self._length = 0
+        # Where each line starts (part, span, offset), while every newline is a piece of its own.
+        self._breaks: list[tuple[int, int, int]] | None = [(0, 0, 0)]
 
     def add(self, piece: str, style: str = "") -> None:
         """Append `piece`, in `style` when one is given."""
@@ -136,6 +141,11 @@ class Lines:
             self._spans.append(Span(self._length, end, style))
         self._parts.append(piece)
         self._length = end
+        if self._breaks is not None:
+            if piece == "\n" and not style:
+                self._breaks.append((len(self._parts), len(self._spans), end))
+            elif "\n" in piece:
+                self._breaks = None
 
     def add_text(self, text: Text) -> None:
         """Append a Text, keeping its styles."""
@@ -143,9 +153,30 @@ class Lines:
         self.add(text.plain, str(text.style) if text.style else "")
         self._spans.extend(span.move(start) for span in text.spans)
 
-    def text(self, *, no_wrap: bool | None = None, overflow: OverflowMethod | None = None) -> Text:
+    def text(self) -> Text:
         """The Text built so far."""
-        return Text("".join(self._parts), spans=self._spans, no_wrap=no_wrap, overflow=overflow)
+        return Text(
+            "".join(self._parts), spans=self._spans, no_wrap=self.no_wrap, overflow=self.overflow
+        )
+
+    def lines(self) -> list[Text]:
+        """The Text built so far, a Text per line (as `text().split("\\n")` gives them)."""
+        breaks = self._breaks
+        if breaks is None:
+            return list(self.text().split("\n", allow_blank=True))
+        ends = [*breaks[1:], (len(self._parts) + 1, len(self._spans), self._length + 1)]
+        lines = []
+        for (part, span, offset), (next_part, next_span, _) in zip(breaks, ends, strict=True):
+            spans = [s.move(-offset) for s in self._spans[span:next_span]]
+            lines.append(
+                Text(
+                    "".join(self._parts[part : next_part - 1]),
+                    spans=spans,
+                    no_wrap=self.no_wrap,
+                    overflow=self.overflow,
+                )
+            )
+        return lines
 
 
 class BoardPanel(Static):
@@ -185,13 +216,16 @@ class BoardPanel(Static):
         self._shown_key: Hashable = object()
         self._built_at: float | None = None
         self._height: tuple[int, int] | None = None  # (width, rows) when last drawn whole
+        self._health_shown: LinkHealth | None = None
 
     def show(self, board: Board, now_mono: float) -> None:
         """Re-render from `board` as of `now_mono`, unless nothing shown has changed."""
         if self.TRACKS_LINK:
             health = board.health(now_mono)
-            self.set_class(health is LinkHealth.STALE, "-stale")
-            self.set_class(health is LinkHealth.LOST, "-lost")
+            if health is not self._health_shown:
+                self._health_shown = health
+                self.set_class(health is LinkHealth.STALE, "-stale")
+                self.set_class(health is LinkHealth.LOST, "-lost")
         urgent = self._urgent_key(board, now_mono)
         built_at = self._built_at
         due = built_at is None or now_mono - built_at >= self.REFRESH_S
@@ -201,14 +235,14 @@ class BoardPanel(Static):
         if key == self._shown_key:
             return
         self._urgent_shown, self._shown_key, self._built_at = urgent, key, now_mono
-        self._draw(self._build(board, now_mono))
+        self._draw(*self._build_lines(board, now_mono))
 
-    def _draw(self, text: Text) -> None:
-        """Show `text`: only its changed lines when the panel keeps its rows, else all of it."""
+    def _draw(self, text: Text, split: list[Text] | None = None) -> None:
+        """Show `text` (`split` in lines, if known): only the changed lines if the rows stay."""
         width = self.content_size.width
         lines = self._lines
         before = list(lines.rows(self, width)) if width else None
-        changed = lines.replace(text)
+        changed = lines.replace(text, split)
         self._text, self._visual = text, None
         after = lines.rows(self, width) if width else None
         if changed is not None and after is not None and after == before:
@@ -296,3 +330,7 @@ class BoardPanel(Static):
 
     def _build(self, board: Board, now_mono: float) -> Text:
         raise NotImplementedError
+
+    def _build_lines(self, board: Board, now_mono: float) -> tuple[Text, list[Text] | None]:
+        """The Text to show, and its lines when the panel has them split already."""
+        return self._build(board, now_mono), None
