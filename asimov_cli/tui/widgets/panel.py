@@ -11,15 +11,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Hashable
-from typing import ClassVar
+from itertools import accumulate
+from typing import ClassVar, Self
 
 from rich.console import OverflowMethod
 from rich.text import Span, Text
+from textual.geometry import Region
+from textual.strip import Strip
+from textual.visual import Visual, VisualType, visualize
 from textual.widgets import Static
 
 from asimov_cli.model.state import LinkHealth
 from asimov_cli.model.text import escape_control
 from asimov_cli.tui.board import Board
+from asimov_cli.tui.widgets.lines import PanelLines
 
 INVALID_STYLE = "bold magenta"
 LABEL_STYLE = "bold"
@@ -119,10 +124,15 @@ class Lines:
     program made (names, numbers) or text already passed through `safe`.
     """
 
-    def __init__(self) -> None:
+    def __init__(
+        self, *, no_wrap: bool | None = None, overflow: OverflowMethod | None = None
+    ) -> None:
+        self.no_wrap, self.overflow = no_wrap, overflow
         self._parts: list[str] = []
         self._spans: list[Span] = []
         self._length = 0
+        # Where each line starts (part, span, offset), while every newline is a piece of its own.
+        self._breaks: list[tuple[int, int, int]] | None = [(0, 0, 0)]
 
     def add(self, piece: str, style: str = "") -> None:
         """Append `piece`, in `style` when one is given."""
@@ -131,6 +141,11 @@ class Lines:
             self._spans.append(Span(self._length, end, style))
         self._parts.append(piece)
         self._length = end
+        if self._breaks is not None:
+            if piece == "\n" and not style:
+                self._breaks.append((len(self._parts), len(self._spans), end))
+            elif "\n" in piece:
+                self._breaks = None
 
     def add_text(self, text: Text) -> None:
         """Append a Text, keeping its styles."""
@@ -138,9 +153,30 @@ class Lines:
         self.add(text.plain, str(text.style) if text.style else "")
         self._spans.extend(span.move(start) for span in text.spans)
 
-    def text(self, *, no_wrap: bool | None = None, overflow: OverflowMethod | None = None) -> Text:
+    def text(self) -> Text:
         """The Text built so far."""
-        return Text("".join(self._parts), spans=self._spans, no_wrap=no_wrap, overflow=overflow)
+        return Text(
+            "".join(self._parts), spans=self._spans, no_wrap=self.no_wrap, overflow=self.overflow
+        )
+
+    def lines(self) -> list[Text]:
+        """The Text built so far, a Text per line (as `text().split("\\n")` gives them)."""
+        breaks = self._breaks
+        if breaks is None:
+            return list(self.text().split("\n", allow_blank=True))
+        ends = [*breaks[1:], (len(self._parts) + 1, len(self._spans), self._length + 1)]
+        lines = []
+        for (part, span, offset), (next_part, next_span, _) in zip(breaks, ends, strict=True):
+            spans = [s.move(-offset) for s in self._spans[span:next_span]]
+            lines.append(
+                Text(
+                    "".join(self._parts[part : next_part - 1]),
+                    spans=spans,
+                    no_wrap=self.no_wrap,
+                    overflow=self.overflow,
+                )
+            )
+        return lines
 
 
 class BoardPanel(Static):
@@ -152,6 +188,10 @@ class BoardPanel(Static):
     everything else it shows (numbers, ages). The panel is rebuilt when the
     urgent key changes, or when the view key changes and the last rebuild is
     at least REFRESH_S old; otherwise `show` costs next to nothing.
+
+    A rebuilt panel redraws only the lines that changed (`PanelLines`), and
+    lays the screen out again only when its height can have changed: Textual
+    would redraw the whole panel, and drawing is what a watcher pays for.
     """
 
     PANEL_ID: ClassVar[str] = ""
@@ -165,19 +205,27 @@ class BoardPanel(Static):
     a calm panel that redraws its numbers twice a second reads better too."""
 
     def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        # Before Static's __init__: Textual may refresh the widget while making it.
+        self._text = Text()
+        self._visual: Visual | None = None
+        self._lines = PanelLines()
+        self._drawing: bool | None = None  # during render_lines: whether lines are drawn here
         super().__init__("", id=id or self.PANEL_ID, classes=classes, markup=False)
         self.border_title = self.TITLE
         self._urgent_shown: Hashable = object()
         self._shown_key: Hashable = object()
         self._built_at: float | None = None
-        self._shape: tuple[int, ...] = ()
+        self._height: tuple[int, int] | None = None  # (width, rows) when last drawn whole
+        self._health_shown: LinkHealth | None = None
 
     def show(self, board: Board, now_mono: float) -> None:
         """Re-render from `board` as of `now_mono`, unless nothing shown has changed."""
         if self.TRACKS_LINK:
             health = board.health(now_mono)
-            self.set_class(health is LinkHealth.STALE, "-stale")
-            self.set_class(health is LinkHealth.LOST, "-lost")
+            if health is not self._health_shown:
+                self._health_shown = health
+                self.set_class(health is LinkHealth.STALE, "-stale")
+                self.set_class(health is LinkHealth.LOST, "-lost")
         urgent = self._urgent_key(board, now_mono)
         built_at = self._built_at
         due = built_at is None or now_mono - built_at >= self.REFRESH_S
@@ -187,12 +235,90 @@ class BoardPanel(Static):
         if key == self._shown_key:
             return
         self._urgent_shown, self._shown_key, self._built_at = urgent, key, now_mono
-        text = self._build(board, now_mono)
+        self._draw(*self._build_lines(board, now_mono))
+
+    def _draw(self, text: Text, split: list[Text] | None = None) -> None:
+        """Show `text` (`split` in lines, if known): only the changed lines if the rows stay."""
+        width = self.content_size.width
+        lines = self._lines
+        before = list(lines.rows(self, width)) if width else None
+        changed = lines.replace(text, split)
+        self._text, self._visual = text, None
+        after = lines.rows(self, width) if width else None
+        if changed is not None and after is not None and after == before:
+            # Every line takes the rows it took: redraw the changed ones, no layout.
+            if changed:
+                starts = list(accumulate(after, initial=0))
+                self.refresh(*(Region(0, starts[y], width, after[y]) for y in changed))
+            return
         # A relayout of the screen costs more than the update itself: only when
-        # the panel's shape (its lines and their lengths) changed.
-        shape = tuple(len(line) for line in text.plain.split("\n"))
-        self.update(text, layout=shape != self._shape)
-        self._shape = shape
+        # the panel's height changed.
+        height = None if after is None else (width, sum(after))
+        self.refresh(layout=height is None or height != self._height)
+        self._height = height
+
+    @property
+    def content(self) -> VisualType:
+        """The Text the panel shows."""
+        return self._text
+
+    @content.setter
+    def content(self, content: VisualType) -> None:
+        self.update(content)
+
+    @property
+    def visual(self) -> Visual:
+        """The panel's text as Textual's Content (made only when Textual asks for it)."""
+        if self._visual is None:
+            self._visual = visualize(self, self._text, markup=False)
+        return self._visual
+
+    def update(self, content: VisualType = "", *, layout: bool = True) -> None:
+        """Show `content` (Text, or a plain string) in full."""
+        if not isinstance(content, (Text, str)):
+            raise TypeError(f"a board panel shows Rich Text, not {type(content).__name__}")
+        text = content if isinstance(content, Text) else Text(content)
+        self._text, self._visual = text, None
+        self._lines.replace(text)
+        self.refresh(layout=layout)
+
+    def refresh(
+        self,
+        *regions: Region,
+        repaint: bool = True,
+        layout: bool = False,
+        recompose: bool = False,
+    ) -> Self:
+        """Textual's refresh; a whole-widget repaint draws every line again."""
+        if repaint and not regions:
+            self._lines.forget_strips()
+        return super().refresh(*regions, repaint=repaint, layout=layout, recompose=recompose)
+
+    def render_lines(self, crop: Region) -> list[Strip]:
+        """Textual's rendering of the rows in `crop`, deciding once how its lines are drawn."""
+        self._drawing = self._draws_lines()
+        try:
+            return super().render_lines(crop)
+        finally:
+            self._drawing = None
+
+    def render_line(self, y: int) -> Strip:
+        """Row `y` of the content, from its line's own rows."""
+        drawing = self._drawing if self._drawing is not None else self._draws_lines()
+        if not drawing:
+            return super().render_line(y)
+        return self._lines.strip(self, y)
+
+    def _draws_lines(self) -> bool:
+        """True when the panel's lines are drawn one by one: left-aligned, unpadded, unselected."""
+        styles = self.styles
+        return (
+            bool(self._lines.lines)
+            and self.text_selection is None
+            and styles.text_align in ("left", "start")
+            and styles.content_align == ("left", "top")
+            and styles.line_pad == 0
+        )
 
     def _urgent_key(self, board: Board, now_mono: float) -> Hashable:
         """What must show at once when it changes; by default nothing."""
@@ -204,3 +330,7 @@ class BoardPanel(Static):
 
     def _build(self, board: Board, now_mono: float) -> Text:
         raise NotImplementedError
+
+    def _build_lines(self, board: Board, now_mono: float) -> tuple[Text, list[Text] | None]:
+        """The Text to show, and its lines when the panel has them split already."""
+        return self._build(board, now_mono), None
