@@ -30,6 +30,7 @@ from asimov_cli.tui.widgets import (
     ModePanel,
     TeleopPanel,
 )
+from asimov_cli.tui.widgets.panel import fit
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "unit"))
@@ -94,6 +95,19 @@ async def test_joints_are_grouped_by_limb_in_firmware_order() -> None:
     order = ["Left leg", "L_Hip_Pitch", "R_Ankle_B", "Left arm", "Waist & neck", "Neck_Pitch"]
     positions = [plain.index(name) for name in order]
     assert positions == sorted(positions)
+
+
+async def test_a_joint_reading_that_rounds_to_zero_reads_zero_never_minus_zero() -> None:
+    board = Board()
+    pos = [0.0] * 25
+    pos[0], pos[1], pos[2] = -0.0001, -0.0, -0.0006
+    board.add_telemetry(frame(1, 0.0, joint_pos=pos))
+    rows = (await shown(JointsPanel(), board, 0.1)).plain.splitlines()
+    row = {line.split()[0]: line.split()[1] for line in rows if line.startswith(("L_", "R_"))}
+    assert (row["L_Hip_Pitch"], row["L_Hip_Roll"], row["L_Hip_Yaw"]) == ("0.000", "0.000", "-0.001")
+    assert fit(-0.0004, 6, 3, sign=True) == "+0.000"
+    assert fit(-0.04, 4, 2) == " 0.0"  # fewer decimals: -0.04 rounds to 0.0
+    assert fit(-0.06, 4, 2) == "-0.1"
 
 
 async def test_nan_and_wrong_length_arrays_are_shown_as_invalid() -> None:

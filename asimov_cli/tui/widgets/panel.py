@@ -45,13 +45,15 @@ def safe(text: str, style: str = "", limit: int = MAX_ROBOT_TEXT) -> Text:
 def fit(value: float, width: int, decimals: int, *, sign: bool = False) -> str | None:
     """`value` right-aligned in `width` columns, fewer decimals if needed; None if it cannot fit.
 
-    None also for NaN and infinity: the caller shows those with `invalid_text`.
+    None also for NaN and infinity: the caller shows those with `invalid_text`. A value
+    that rounds to zero reads 0, never -0: its sign says nothing at this precision, and a
+    reading hovering around zero would otherwise flicker between the two (and redraw).
     """
     if not math.isfinite(value):
         return None
     plus = "+" if sign else ""
     for places in range(decimals, -1, -1):
-        text = f"{value:{plus}.{places}f}"
+        text = f"{value:{plus}z.{places}f}"
         if len(text) <= width:
             return text.rjust(width)
     return None
