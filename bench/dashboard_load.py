@@ -21,7 +21,7 @@ The last line printed is (the dashboard's share of CPU, peak RSS in MiB)
 
     cpu_10hz=… cpu_200hz=… rss_mb=…
 
-Targets (issue 7), checked against the dashboard's share: cpu_10hz ≤ 0.05,
+Targets (issues 7 and 15), checked against the dashboard's share: cpu_10hz ≤ 0.04,
 cpu_200hz ≤ 0.25; RSS flat over the run. Runs in about 70 s with defaults.
 `--profile S` then profiles S seconds of another run (200 Hz, or
 `--profile-hz 10`) with cProfile and prints the functions that take the time.
@@ -54,7 +54,7 @@ from asimov_cli.tui.app import DashboardApp
 from asimov_cli.tui.thresholds import TempThresholds
 
 RATES_HZ = (10.0, 200.0)
-TARGETS = {10.0: 0.05, 200.0: 0.25}
+TARGETS = {10.0: 0.04, 200.0: 0.25}  # 10 Hz: issue 15 (what a watcher pays all day)
 SIZE = (120, 40)
 WARMUP_S = 1.5
 FLAT_MB = 2.0  # growth over a window below this counts as flat
