@@ -367,3 +367,25 @@ def test_any_frame_or_event_renders_without_a_control_character(
     for panel in panels:
         plain = panel._build(board, float(len(messages))).plain
         assert not any(is_unsafe(char) for char in plain.replace("\n", "")), type(panel).__name__
+
+
+async def test_every_joint_stays_visible_when_the_terminal_is_made_shorter() -> None:
+    # Only the height changes: the joints panel keeps its width, and must still notice
+    # that its column no longer has room for the limb heading rows.
+    board = Board()
+    board.add_telemetry(frame(1, 0.0))
+    board.add_event(EventFrame(pb.EdgeEvent(diagnostics=pb.EdgeDiagnostics()), WALL_US), 0.0)
+    now = [0.1]
+    app = DashboardApp(None, board, None, clock=lambda: now[0])
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.pause()
+        assert "Left leg" in screen_text(app)
+        await pilot.resize_terminal(120, 30)
+        await pilot.pause()
+        board.add_telemetry(frame(2, 1.0))
+        now[0] = 1.1
+        app.repaint()
+        await pilot.pause()
+        screen = screen_text(app)
+        assert "Neck_Pitch" in screen and "L_Hip_Pitch" in screen
+        assert "Left leg" not in screen
