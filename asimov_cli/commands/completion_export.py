@@ -55,13 +55,14 @@ ROOT: Node = '''
 def build_tree(app: typer.Typer) -> Node:
     """The tree of `app` as `asimov_cli.completion.engine` reads it."""
     command = typer.main.get_command(app)
-    with _lenient_context(command, PROG_NAME, None) as ctx:
+    with lenient_context(command, PROG_NAME, None) as ctx:
         return _node(command, ctx, PROG_NAME)
 
 
 @contextmanager
-def _lenient_context(command: Command, name: str, parent: Context | None) -> Iterator[Context]:
-    # As Click's completion makes them: no prompts, no errors, callbacks see resilient_parsing.
+def lenient_context(command: Command, name: str, parent: Context | None) -> Iterator[Context]:
+    """A context as Click's completion (and --help) makes one: no prompts, no errors."""
+    # Callbacks see resilient_parsing, so they neither prompt nor fail.
     with command.make_context(name, [], parent=parent, resilient_parsing=True) as ctx:
         yield ctx
 
@@ -88,7 +89,7 @@ def _node(command: Command, ctx: Context, name: str) -> Node:
         for child_name in command.list_commands(ctx):
             child = command.get_command(ctx, child_name)
             if child is not None:
-                with _lenient_context(child, child_name, ctx) as child_ctx:
+                with lenient_context(child, child_name, ctx) as child_ctx:
                     children.append(_node(child, child_ctx, child_name))
     return {
         "name": name,

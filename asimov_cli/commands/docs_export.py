@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import re
 import sys
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from inspect import cleandoc
 from pathlib import Path
@@ -25,6 +24,8 @@ import typer.main
 from rich.text import Text
 from typer._click import Command, Context, Parameter
 from typer.core import TyperArgument, TyperGroup, TyperOption
+
+from asimov_cli.commands.completion_export import lenient_context
 
 REFERENCE_DIR = Path(__file__).resolve().parents[2] / "docs" / "reference"
 PROG_NAME = "asimov"
@@ -69,15 +70,8 @@ class CommandDoc:
 def describe(app: typer.Typer) -> CommandDoc:
     """The documented tree of `app`, from the root command down."""
     command = typer.main.get_command(app)
-    with _context(command, PROG_NAME, None) as ctx:
+    with lenient_context(command, PROG_NAME, None) as ctx:
         return _command(command, ctx)
-
-
-@contextmanager
-def _context(command: Command, name: str, parent: Context | None) -> Iterator[Context]:
-    # As --help and completion make them: no prompts, no callbacks' errors.
-    with command.make_context(name, [], parent=parent, resilient_parsing=True) as ctx:
-        yield ctx
 
 
 def _command(command: Command, ctx: Context) -> CommandDoc:
@@ -86,7 +80,7 @@ def _command(command: Command, ctx: Context) -> CommandDoc:
         for name in command.list_commands(ctx):
             child = command.get_command(ctx, name)
             if child is not None and not child.hidden:
-                with _context(child, name, ctx) as child_ctx:
+                with lenient_context(child, name, ctx) as child_ctx:
                     children.append(_command(child, child_ctx))
     paragraphs = _paragraphs(command, command.help or "")
     short = command.short_help or (paragraphs[0] if paragraphs else "")
