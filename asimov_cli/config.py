@@ -13,7 +13,7 @@ take no room, credentials or profile.
     room = "robot-0042"
     api_key = "APIxxxx"
     api_secret = "..."        # a secret: the file must then be chmod 600
-    robot = "robot-0042"      # the robot's participant identity (optional)
+    identity = "robot-0042"   # the robot's participant identity (optional)
     protocol = "auto"         # auto (from the robot's track), cloud or sdk (optional)
 
     default = "lab"           # used when neither --profile nor ASIMOV_PROFILE is set
@@ -49,7 +49,7 @@ ENV_TOKEN = "LIVEKIT_TOKEN"
 ENV_API_KEY = "LIVEKIT_API_KEY"
 ENV_API_SECRET = "LIVEKIT_API_SECRET"
 ENV_ROOM = "ASIMOV_ROOM"
-ENV_ROBOT = "ASIMOV_ROBOT"
+ENV_IDENTITY = "ASIMOV_IDENTITY"
 ENV_PROFILE = "ASIMOV_PROFILE"
 ENV_PROTOCOL = "ASIMOV_PROTOCOL"
 
@@ -59,7 +59,7 @@ _ENV_BY_KEY = {
     "api_key": ENV_API_KEY,
     "api_secret": ENV_API_SECRET,
     "room": ENV_ROOM,
-    "robot": ENV_ROBOT,
+    "identity": ENV_IDENTITY,
 }
 _FLAG_BY_KEY = {key: "--" + key.replace("_", "-") for key in PROFILE_KEYS}
 
@@ -77,7 +77,11 @@ class ConnectionFlags:
     token: str | None = None
     api_key: str | None = None
     api_secret: str | None = None
-    robot: str | None = None
+    identity: str | None = None
+    robot: str | None = None  # a saved robot's name (asimov_cli.access.store)
+    manager: str | None = None
+    credential: str | None = field(default=None, repr=False)
+    label: str | None = None
     profile: str | None = None
     connect_timeout: float | None = None
     discovery_timeout: float | None = None
@@ -102,16 +106,31 @@ class ConnectionOptions:
     file to record this session to. `protocol` is the one the robot must speak
     (None: whichever its track says); `allow_version_skew` lets commands go to
     an SDK robot that reports another protocol version.
+
+    Through a robot's manager (`manager` set), `credential` is swapped for the
+    URL, room and token at every join (asimov_cli.access.manager), as `label`.
+    `saved_robot` names the saved robot these came from, `limits` its soft
+    velocity limits (vx, vy, vyaw), and `source` says which row of the
+    precedence table (asimov_cli.access.resolve) chose the robot.
+    `sends_commands` is set by a verb that drives: an observe credential is
+    then refused before anything is sent.
     """
 
     sim: bool = False
     url: str | None = None
     room: str | None = None
-    token: str | None = None
+    token: str | None = field(default=None, repr=False)
     api_key: str | None = None
-    api_secret: str | None = None
-    robot: str | None = None
+    api_secret: str | None = field(default=None, repr=False)
+    identity: str | None = None
     profile: str | None = None
+    manager: str | None = None
+    credential: str | None = field(default=None, repr=False)
+    label: str | None = None
+    saved_robot: str | None = None
+    limits: tuple[float, float, float] | None = None
+    source: str = ""
+    sends_commands: bool = False
     connect_timeout: float = DEFAULT_CONNECT_TIMEOUT_S
     discovery_timeout: float = DEFAULT_DISCOVERY_TIMEOUT_S
     rejoin_timeout: float = DEFAULT_REJOIN_TIMEOUT_S
@@ -131,6 +150,9 @@ class ConnectionOptions:
             return "the built-in simulated robot"
         if self.replay:
             return f"the recording {self.replay}"
+        if self.manager:
+            robot = f"robot {self.saved_robot}" if self.saved_robot else "the robot"
+            return f"{robot} through its manager at {self.manager}"
         room = f"room {self.room} at " if self.room else ""
         return f"{room}{self.url}"
 
@@ -150,7 +172,7 @@ def resolve_connection(
     both of them (say a profile's token under LIVEKIT_API_KEY/SECRET) is dropped.
     With `validate`, a UsageError says what is missing (see `validate_connection`).
     """
-    _check_recording_flags(flags)
+    check_recording_flags(flags)
     if flags.replay is not None:
         options = _resolve_replay(flags)
     elif flags.sim:
@@ -177,7 +199,8 @@ def parse_protocol(text: str | None) -> WireProtocol | None:
     return WireProtocol(value)
 
 
-def _check_recording_flags(flags: ConnectionFlags) -> None:
+def check_recording_flags(flags: ConnectionFlags) -> None:
+    """UsageError for replay and simulator flags that do not go together."""
     if flags.replay is None:
         if flags.replay_speed is not None:
             raise UsageError("--replay-speed only applies with --replay")
@@ -287,7 +310,7 @@ def _resolve_livekit(
         token=token,
         api_key=picked["api_key"][0],
         api_secret=picked["api_secret"][0],
-        robot=picked["robot"][0],
+        identity=picked["identity"][0],
         profile=profile_name,
         connect_timeout=seconds("connect_timeout", DEFAULT_CONNECT_TIMEOUT_S),
         discovery_timeout=seconds("discovery_timeout", DEFAULT_DISCOVERY_TIMEOUT_S),
@@ -325,10 +348,13 @@ def validate_connection(options: ConnectionOptions) -> None:
                 f"{name} must be a positive number of seconds "
                 f"({MIN_TIMEOUT_S:g} to {MAX_TIMEOUT_S:g}), got {value:g}"
             )
-    if options.sim or options.replay:
-        return
+    if options.sim or options.replay or options.manager:
+        return  # a manager's answer is checked when it comes (asimov_cli.access.manager)
     if not options.url:
-        raise UsageError("no robot to talk to: pass --sim, or --url/LIVEKIT_URL (or a --profile)")
+        raise UsageError(
+            "no robot to talk to: pass --sim, --robot NAME (a saved robot: `asimov setup`), "
+            "--manager URL, or --url/LIVEKIT_URL (or a --profile)"
+        )
     scheme = options.url.split("://", 1)[0].lower() if "://" in options.url else ""
     if scheme not in ("ws", "wss", "http", "https"):
         raise UsageError(
@@ -352,9 +378,9 @@ def validate_connection(options: ConnectionOptions) -> None:
             f"no credentials for {options.url}: pass --token (LIVEKIT_TOKEN), "
             "or --api-key and --api-secret (LIVEKIT_API_KEY, LIVEKIT_API_SECRET) with --room"
         )
-    if not options.room and not options.robot:
+    if not options.room and not options.identity:
         raise UsageError(
-            "minting a token needs a room: pass --room (ASIMOV_ROOM), or --robot to find "
+            "minting a token needs a room: pass --room (ASIMOV_ROOM), or --identity to find "
             "the robot's room (the key then needs the roomList grant)"
         )
 

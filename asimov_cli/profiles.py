@@ -19,7 +19,7 @@ from asimov_cli.wire.protocols import PROTOCOL_CHOICES
 
 PROFILE_FILE_NAME = "profiles.toml"
 
-TEXT_KEYS = ("url", "room", "token", "api_key", "api_secret", "robot")
+TEXT_KEYS = ("url", "room", "token", "api_key", "api_secret", "identity")
 NUMBER_KEYS = ("connect_timeout", "discovery_timeout", "rejoin_timeout")
 CHOICE_KEYS = ("protocol",)  # auto, cloud or sdk (asimov_cli.wire.protocols)
 PROFILE_KEYS = TEXT_KEYS + NUMBER_KEYS + CHOICE_KEYS
@@ -88,6 +88,11 @@ def parse_profile_file(path: Path, mode: int, data: Mapping[str, object]) -> Pro
 def _parse_profile(path: Path, name: str, table: dict[str, object]) -> dict[str, str | float]:
     profile: dict[str, str | float] = {}
     for key, value in table.items():
+        if key == "robot":  # its name before saved robots took `--robot`
+            raise UsageError(
+                f"{path}: profiles.{name}.robot is now `identity` (the robot's participant "
+                "identity): rename the key"
+            )
         if key not in PROFILE_KEYS:
             known = ", ".join(PROFILE_KEYS)
             raise UsageError(f"{path}: profile {name!r} has unknown key {key!r} (known: {known})")

@@ -17,6 +17,7 @@ from typing import Annotated, Any, NoReturn
 import typer
 
 from asimov_cli import __version__
+from asimov_cli.access.precedence import precedence_text
 from asimov_cli.commands import options, output
 from asimov_cli.commands.lazy_verbs import LazyVerbGroup
 from asimov_cli.session.errors import AsimovError
@@ -58,9 +59,9 @@ app = typer.Typer(
     name="asimov",
     cls=_OneLineErrors,
     help="Teleop and inspect the Asimov humanoid robot over LiveKit, or a built-in simulator.\n\n"
-    "Pick the robot with --sim, or --url and credentials (flags, then LIVEKIT_* / ASIMOV_* "
-    "environment variables, then a profile). Machine output (--json) goes to stdout, "
-    "everything else to stderr.",
+    "Where the robot comes from, first match wins (nothing is merged across rows):\n\n"
+    + precedence_text().replace("\n", "\n\n")
+    + "\n\nMachine output (--json) goes to stdout, everything else to stderr.",
     epilog="Exit codes: 0 done, 1 error, 2 usage, 3 not reached, 4 cancelled or stopped by "
     "`asimov stop`, 5 critical alert active (alerts), 129/130/143/148 ended by "
     "SIGHUP/Ctrl-C/SIGTERM/Ctrl-Z (after the robot was stopped), 141 output closed early.",
@@ -86,7 +87,11 @@ def root(
     token: options.Token = None,
     api_key: options.ApiKey = None,
     api_secret: options.ApiSecret = None,
+    identity: options.Identity = None,
     robot: options.Robot = None,
+    manager: options.Manager = None,
+    credential: options.Credential = None,
+    label: options.Label = None,
     profile: options.Profile = None,
     connect_timeout: options.ConnectTimeout = None,
     discovery_timeout: options.DiscoveryTimeout = None,
@@ -131,7 +136,11 @@ def root(
         token=token,
         api_key=api_key,
         api_secret=api_secret,
+        identity=identity,
         robot=robot,
+        manager=manager,
+        credential=credential,
+        label=label,
         profile=profile,
         connect_timeout=connect_timeout,
         discovery_timeout=discovery_timeout,

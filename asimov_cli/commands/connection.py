@@ -96,6 +96,8 @@ async def _transport(
 
     from asimov_cli.transports.livekit import LiveKitTransport, default_identity, mint_token
 
+    if options.manager:
+        return await _through_manager(options), None
     assert options.url is not None  # validate_connection checked it
     token = options.token
     if not token:
@@ -105,7 +107,7 @@ async def _transport(
     transport = LiveKitTransport(
         options.url,
         token,
-        robot_identity=options.robot,
+        robot_identity=options.identity,
         connect_timeout=options.connect_timeout,
         discovery_timeout=options.discovery_timeout,
         rejoin_timeout=options.rejoin_timeout,
@@ -114,15 +116,51 @@ async def _transport(
     return transport, None
 
 
+async def _through_manager(options: ConnectionOptions) -> Transport:
+    """A LiveKit transport signed in through the robot's manager: a fresh token every join.
+
+    The first token comes before anything else, so an observe credential given
+    to a verb that drives is refused (ObserveOnly, exit 3) before the join.
+    """
+    from asimov_cli.access.manager import Role, TokenSource
+    from asimov_cli.session.errors import ObserveOnly
+    from asimov_cli.transports.livekit import LiveKitTransport
+
+    assert options.manager and options.credential and options.label
+    source = TokenSource(options.manager, options.credential, options.label)
+    grant = await source()
+    if grant.role is Role.OBSERVE and options.sends_commands:
+        raise ObserveOnly(
+            f"the credential for {options.target} has the observe role: it watches only, and "
+            "this command drives; nothing was sent (a control credential can)"
+        )
+
+    async def fresh_token() -> tuple[str, str]:
+        again = await source()
+        return again.url, again.token
+
+    return LiveKitTransport(
+        grant.url,
+        grant.token,
+        robot_identity=options.identity,
+        connect_timeout=options.connect_timeout,
+        discovery_timeout=options.discovery_timeout,
+        rejoin_timeout=options.rejoin_timeout,
+        protocol=options.protocol,
+        token_source=fresh_token,
+        watch_only=grant.role is Role.OBSERVE,
+    )
+
+
 async def find_room(options: ConnectionOptions) -> str:
-    """The room `--robot` is in, asked of the server (the key needs roomList): `--robot` alone.
+    """The room `--identity` is in, asked of the server (the key needs roomList).
 
     RobotNotFound (exit 3) when it is in none; UsageError when it is in several.
     """
     from asimov_cli.session.errors import RobotNotFound
     from asimov_cli.transports.livekit_rooms import ServerAccess, list_room_participants
 
-    assert options.url is not None and options.robot is not None
+    assert options.url is not None and options.identity is not None
     access = ServerAccess(
         options.url, options.api_key, options.api_secret, timeout_s=options.connect_timeout
     )
@@ -130,15 +168,15 @@ async def find_room(options: ConnectionOptions) -> str:
     rooms = [
         entry.room
         for entry in listed
-        if any(p.identity == options.robot for p in entry.participants)
+        if any(p.identity == options.identity for p in entry.participants)
     ]
     if not rooms:
         raise RobotNotFound(
-            f"robot {options.robot} is in none of the {len(listed)} rooms at {options.url}"
+            f"robot {options.identity} is in none of the {len(listed)} rooms at {options.url}"
         )
     if len(rooms) > 1:
         raise UsageError(
-            f"robot {options.robot} is in {len(rooms)} rooms ({', '.join(rooms)}): pass --room"
+            f"robot {options.identity} is in {len(rooms)} rooms ({', '.join(rooms)}): pass --room"
         )
     return rooms[0]
 

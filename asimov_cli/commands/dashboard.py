@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from asimov_cli.commands.connection import open_session
-from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, user_errors
+from asimov_cli.commands.options import connection_options, saved_limits
+from asimov_cli.commands.output import run_async, user_errors, warn
 from asimov_cli.commands.soft_limit_options import MaxVx, MaxVy, MaxVyaw
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.session.errors import UsageError
@@ -61,7 +61,7 @@ def dashboard(
     from asimov_cli.motion.walk import SoftLimits
 
     with user_errors():
-        soft = SoftLimits.from_options(max_vx, max_vy, max_vyaw)
+        soft = SoftLimits.from_options(max_vx, max_vy, max_vyaw, saved=saved_limits(ctx))
         thresholds = _thresholds()
         if not (sys.stdin.isatty() and sys.stdout.isatty()):
             raise UsageError("the dashboard needs a terminal (stdin and stdout)")
@@ -86,7 +86,10 @@ async def _dashboard(
 ) -> int:
     async with open_session(conn) as robot:
         name = f"{conn.target} · {robot.protocol} protocol"
-        app = build_app(robot, soft, thresholds, view_only, robot_name=name)
+        watch_only = robot.transport.watch_only
+        if watch_only and not view_only:
+            warn("an observe credential only watches: the dashboard is view-only")
+        app = build_app(robot, soft, thresholds, view_only or watch_only, robot_name=name)
         await run_app(app)
     if app.exit_error is not None:
         raise app.exit_error  # shown as one line now that the terminal is restored

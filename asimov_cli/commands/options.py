@@ -128,13 +128,54 @@ ApiSecret = Annotated[
         rich_help_panel=CONNECTION,
     ),
 ]
+Identity = Annotated[
+    str | None,
+    typer.Option(
+        "--identity",
+        metavar="IDENTITY",
+        help="The robot's participant identity (default: whoever publishes the "
+        "telemetry or state track). (env: ASIMOV_IDENTITY)",
+        rich_help_panel=CONNECTION,
+    ),
+]
 Robot = Annotated[
     str | None,
     typer.Option(
         "--robot",
-        metavar="IDENTITY",
-        help="The robot's participant identity (default: whoever publishes the "
-        "telemetry or state track). (env: ASIMOV_ROBOT)",
+        "-r",
+        metavar="NAME",
+        help="A saved robot, from the robots.toml asimov shares with the maker's `menlo` "
+        "(default: its `default`, else its only robot). (env: MENLO_ROBOT)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Manager = Annotated[
+    str | None,
+    typer.Option(
+        "--manager",
+        metavar="URL",
+        help="The robot's manager, e.g. http://192.168.22.32: it swaps --credential for the "
+        "room and a token. (env: MENLO_MANAGER_URL)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Credential = Annotated[
+    str | None,
+    typer.Option(
+        "--credential",
+        metavar="C",
+        help="The SDK credential from the manager's Developer page. Other local users can "
+        "see a flag: prefer MENLO_CREDENTIAL or a saved robot. (env: MENLO_CREDENTIAL)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Label = Annotated[
+    str | None,
+    typer.Option(
+        "--label",
+        metavar="LABEL",
+        help="This session's label at the manager, part of its identity in the room "
+        "(default: <host>-<6 hex>, new per run). (env: ASIMOV_LABEL)",
         rich_help_panel=CONNECTION,
     ),
 ]
@@ -201,15 +242,32 @@ AllowVersionSkew = Annotated[
 ]
 
 
+def saved_limits(ctx: typer.Context) -> tuple[float, float, float] | None:
+    """The soft limits (vx, vy, vyaw) the chosen saved robot has, if any, without raising.
+
+    A verb checks its own input against them before it asks for the
+    connection (whose errors come after the verb's own).
+    """
+    from asimov_cli.config import ConnectionOptions
+
+    options = ctx.find_root().obj
+    return options.limits if isinstance(options, ConnectionOptions) else None
+
+
 def build_connection_options(flags: ConnectionFlags) -> ConnectionOptions:
-    """Resolve `flags` against the environment and the profile file (unvalidated)."""
-    from asimov_cli.config import resolve_connection
+    """Resolve `flags` against the environment, the profiles and the saved robots (unvalidated).
+
+    The precedence is asimov_cli.access.resolve's; the saved robots are read
+    only when a row of it needs them.
+    """
+    from asimov_cli.access.resolve import resolve
+    from asimov_cli.access.store import load_store, store_path
     from asimov_cli.profiles import load_profile_file, profile_path
 
     env = dict(os.environ)
     uses_profiles = not flags.sim and flags.replay is None
     profile_file = load_profile_file(profile_path(env)) if uses_profiles else None
-    return resolve_connection(flags, env, profile_file, validate=False)
+    return resolve(flags, env, profile_file, lambda: load_store(store_path(env)))
 
 
 def defer_error(ctx: typer.Context, error: AsimovError) -> None:
@@ -239,4 +297,9 @@ def connection_options(ctx: typer.Context, *, sends_commands: bool = False) -> C
                 f"`asimov {ctx.info_name}` sends commands and {options.target} "
                 "cannot take any; nothing was sent"
             )
+    if sends_commands:
+        import dataclasses
+
+        # An observe credential is refused once the manager says so, before the join.
+        options = dataclasses.replace(options, sends_commands=True)
     return options

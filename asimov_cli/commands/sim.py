@@ -125,8 +125,14 @@ def sim(
             raise UsageError("`asimov sim` joins a LiveKit room; --sim is for the in-process robot")
         if parent.get("sim_set"):
             raise UsageError("--sim-set is for --sim; give `asimov sim` its settings with --set")
-        if parent.get("robot"):
-            raise UsageError("--robot names the robot to talk to; `asimov sim` takes --identity")
+        if parent.get("identity"):
+            raise UsageError(
+                "--identity before `sim` names the robot to talk to; "
+                "give the simulator its own with `asimov sim --identity`"
+            )
+        for name in ("robot", "manager", "credential", "label"):
+            if parent.get(name):
+                raise UsageError(f"--{name} is for reaching a robot; `asimov sim` is one")
         if parent.get("replay"):
             raise UsageError("`asimov sim` is a robot; --replay plays a recording instead of one")
         if parent.get("record"):

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from asimov_cli.commands.connection import open_session
-from asimov_cli.commands.options import connection_options
+from asimov_cli.commands.options import connection_options, saved_limits
 from asimov_cli.commands.output import user_errors
 from asimov_cli.commands.signals import run_motion
 from asimov_cli.commands.soft_limit_options import MaxVx, MaxVy, MaxVyaw
@@ -83,7 +83,7 @@ def walk(
             raise UsageError("--hold and --duration cannot be used together")
         seconds = None if hold else (limits.WALK_DURATION_S if duration is None else duration)
         motion.check_pacing(rate, seconds)
-        soft = motion.SoftLimits.from_options(max_vx, max_vy, max_vyaw)
+        soft = motion.SoftLimits.from_options(max_vx, max_vy, max_vyaw, saved=saved_limits(ctx))
         velocity = soft.check(vx, vy, vyaw)
     conn = connection_options(ctx, sends_commands=True)
     run_motion(_walk(conn, velocity, rate, seconds, as_json), suspend_stops=True)

@@ -44,14 +44,24 @@ class SoftLimits:
 
     @classmethod
     def from_options(
-        cls, vx: float | None = None, vy: float | None = None, vyaw: float | None = None
+        cls,
+        vx: float | None = None,
+        vy: float | None = None,
+        vyaw: float | None = None,
+        *,
+        saved: tuple[float, float, float] | None = None,
     ) -> SoftLimits:
-        """The SDK caps, each raised (or lowered) where given; never beyond the wire's range."""
+        """The SDK caps, each raised (or lowered) where given; never beyond the wire's range.
+
+        `saved` are a saved robot's limits: they replace the SDK caps, and a
+        flag still overrides them.
+        """
         chosen = []
+        caps = saved or (SDK_CAP_VX, SDK_CAP_VY, SDK_CAP_VYAW)
         for name, value, default, wire in (
-            ("--max-vx", vx, SDK_CAP_VX, codec.VX_LIMIT),
-            ("--max-vy", vy, SDK_CAP_VY, codec.VY_LIMIT),
-            ("--max-vyaw", vyaw, SDK_CAP_VYAW, codec.VYAW_LIMIT),
+            ("--max-vx", vx, min(caps[0], codec.VX_LIMIT), codec.VX_LIMIT),
+            ("--max-vy", vy, min(caps[1], codec.VY_LIMIT), codec.VY_LIMIT),
+            ("--max-vyaw", vyaw, min(caps[2], codec.VYAW_LIMIT), codec.VYAW_LIMIT),
         ):
             if value is None:
                 chosen.append(default)

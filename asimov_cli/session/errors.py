@@ -91,3 +91,9 @@ class BadRecording(UsageError):
 
 class ReadOnlySource(UsageError):
     """A command was asked of a source that cannot take one (a recording); nothing was sent."""
+
+
+class ObserveOnly(AsimovError):
+    """The credential has the observe role: it watches, and a command was refused unsent."""
+
+    exit_code = 3

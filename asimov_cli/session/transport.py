@@ -85,6 +85,11 @@ class Transport(abc.ABC):
         return {"source": self.description}
 
     @property
+    def watch_only(self) -> bool:
+        """True when this link may only watch (an observe credential): commands are refused."""
+        return False
+
+    @property
     def protocol(self) -> WireProtocol:
         """Which protocol the robot speaks; known once `open` has returned."""
         return WireProtocol.CLOUD

@@ -19,6 +19,13 @@ the one named by `robot_identity`. When it leaves, the transport waits
 `rejoin_timeout` seconds for it to come back (a restart, a network blip)
 before it reports RobotLeft; telemetry resumes by itself when the track is
 published again.
+
+With a `token_source` (a robot's manager), a lost link is not the end: the
+transport joins again with a fresh token (asimov_cli.transports.livekit_rejoin)
+within `rejoin_timeout`, and the session sees an interruption, as for a robot
+that left. `watch_only` (an observe credential) joins without the right to
+publish: commands and notices are refused unsent, and the system-info RPC,
+which that token cannot call, is skipped.
 """
 
 from __future__ import annotations
@@ -28,12 +35,12 @@ import contextlib
 import logging
 
 from livekit import rtc
-from livekit.rtc.participant import PublishDataError
 
 from asimov_cli.session.errors import (
     AsimovError,
     AuthError,
     LinkError,
+    ObserveOnly,
     RobotLeft,
     RobotNotFound,
     UsageError,
@@ -42,12 +49,13 @@ from asimov_cli.session.notices import MAX_NOTICE_BYTES, STOP_TOPIC
 from asimov_cli.session.transport import Transport, TransportSink
 from asimov_cli.transports.livekit_commands_track import CommandsTrack
 from asimov_cli.transports.livekit_connect import (
-    COMMANDS_TOPIC,
     SYSTEM_TOPIC,
     connect_room,
     disconnect_reason,
     leave_room,
 )
+from asimov_cli.transports.livekit_rejoin import TokenSource, rejoin
+from asimov_cli.transports.livekit_send import publish_command, publish_notice
 from asimov_cli.transports.livekit_token import check_token, read_claims
 from asimov_cli.transports.robot_tracks import OTHER_TRACK_GRACE_S, RobotTracks, Verdict
 from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
@@ -76,8 +84,14 @@ class LiveKitTransport(Transport):
         discovery_timeout: float = 10.0,
         rejoin_timeout: float = 10.0,
         protocol: WireProtocol | None = None,
+        token_source: TokenSource | None = None,
+        watch_only: bool = False,
     ) -> None:
         self.url = url
+        self.token_source = token_source
+        self._watch_only = watch_only
+        self.rejoins = 0  # how many times this client joined again after losing the room
+        self._rejoin_task: asyncio.Task[None] | None = None
         self.wanted_protocol = protocol  # None: whichever the robot's track says
         self.robot_identity = robot_identity
         self.connect_timeout = connect_timeout
@@ -116,6 +130,10 @@ class LiveKitTransport(Transport):
         return about
 
     @property
+    def watch_only(self) -> bool:
+        return self._watch_only
+
+    @property
     def protocol(self) -> WireProtocol:
         return self._tracks.protocol or self.wanted_protocol or WireProtocol.CLOUD
 
@@ -133,7 +151,12 @@ class LiveKitTransport(Transport):
         return room.remote_participants.get(robot)
 
     async def system_info(self) -> str | None:
-        """Ask the robot's `edge.getSystemInfo` RPC (payload "{}"); LinkError if it fails."""
+        """Ask the robot's `edge.getSystemInfo` RPC (payload "{}"); LinkError if it fails.
+
+        None with an observe token: it may not call RPCs.
+        """
+        if self._watch_only:
+            return None
         room, robot = self._room, self._robot
         if room is None or robot is None or not room.isconnected():
             raise LinkError(f"not connected to {self.description}")
@@ -153,11 +176,8 @@ class LiveKitTransport(Transport):
         return self._robot
 
     # ------------------------------------------------------------ lifecycle
-    async def open(self, sink: TransportSink) -> None:
-        check_token(self._token, needs_subscribe=True)
-        self._sink = sink
+    def _new_room(self) -> rtc.Room:
         room = rtc.Room()
-        self._room = room
         # Handlers go on before connecting: tracks already published in the
         # room are announced by `data_track_published` right after the join.
         room.on("participant_connected", self._on_participant_connected)
@@ -167,9 +187,15 @@ class LiveKitTransport(Transport):
         room.on("disconnected", self._on_disconnected)
         room.on("reconnecting", self._on_reconnecting)
         room.register_text_stream_handler(STOP_TOPIC, self._on_stop_stream)
+        return room
+
+    async def open(self, sink: TransportSink) -> None:
+        check_token(self._token, needs_subscribe=True, needs_publish=not self._watch_only)
+        self._sink = sink
+        room = self._room = self._new_room()
         try:
             await connect_room(room, self.url, self._token, self.connect_timeout)
-            if not room.local_participant.permissions.can_publish_data:
+            if not self._watch_only and not room.local_participant.permissions.can_publish_data:
                 raise AuthError(
                     f"the LiveKit server does not let {room.local_participant.identity} "
                     f"publish data in room {self.room_name}: commands cannot be sent"
@@ -209,6 +235,11 @@ class LiveKitTransport(Transport):
     async def close(self) -> None:
         self._closing = True
         self._cancel_rejoin_timer()
+        rejoining, self._rejoin_task = self._rejoin_task, None
+        if rejoining is not None:
+            rejoining.cancel()
+            with contextlib.suppress(asyncio.CancelledError, Exception):
+                await rejoining
         if self._refusal_timer is not None:
             self._refusal_timer.cancel()
             self._refusal_timer = None
@@ -225,6 +256,8 @@ class LiveKitTransport(Transport):
 
     # -------------------------------------------------------------- commands
     async def send_command(self, payload: bytes, *, lossy: bool = False) -> None:
+        if self._watch_only:
+            raise ObserveOnly(f"{self.description}: an observe credential sends no commands")
         if self._lost is not None:
             raise self._lost
         room = self._room
@@ -241,40 +274,18 @@ class LiveKitTransport(Transport):
         robot = self._robot
         if robot is None or not self._robot_present:
             raise LinkError(f"robot {robot or '?'} is not in room {self.room_name} right now")
-        try:
-            # asyncio.timeout, not wait_for: no extra task, so no extra loop turn per command.
-            async with asyncio.timeout(self.connect_timeout):
-                await room.local_participant.publish_data(
-                    bytes(payload),
-                    reliable=True,
-                    topic=COMMANDS_TOPIC,
-                    destination_identities=[robot],
-                )
-        except TimeoutError:
-            raise LinkError(
-                f"sending a command to robot {robot} timed out after {self.connect_timeout:g} s"
-            ) from None
-        except PublishDataError as exc:
-            raise LinkError(f"sending a command to robot {robot} failed: {exc.message}") from None
+        await publish_command(room, robot, payload, self.connect_timeout)
 
     async def send_notice(self, topic: str, payload: bytes) -> bool:
         """Publish a reliable notice to everyone in the room (the robot ignores its topic)."""
+        if self._watch_only:
+            return False  # an observe token cannot publish
         if len(payload) > MAX_NOTICE_BYTES:
             raise UsageError(f"a notice is at most {MAX_NOTICE_BYTES} bytes, got {len(payload)}")
         room = self._room
         if room is None or not room.isconnected():
             raise LinkError(f"not connected to {self.description}")
-        try:
-            # A text stream, not a data packet: its receiver is told the sender's
-            # identity even when it has not yet heard that the sender joined (a
-            # data packet's sender is then unknown to the SDK, and `asimov stop`
-            # sends within a second of joining).
-            async with asyncio.timeout(self.connect_timeout):
-                await room.local_participant.send_text(payload.decode(), topic=topic)
-        except TimeoutError:
-            raise LinkError(f"sending the {topic} notice timed out") from None
-        except (rtc.StreamError, UnicodeDecodeError) as exc:
-            raise LinkError(f"sending the {topic} notice failed: {exc}") from None
+        await publish_notice(room, topic, payload, self.connect_timeout)
         return True
 
     # ---------------------------------------------------------- room events
@@ -370,11 +381,50 @@ class LiveKitTransport(Transport):
     def _on_disconnected(self, reason: int) -> None:
         if self._closing or self._sink is None or self._lost is not None:
             return
-        self._lost = LinkError(
-            f"disconnected from the LiveKit server at {self.url} ({disconnect_reason(reason)})"
-        )
+        why = f"disconnected from the LiveKit server at {self.url} ({disconnect_reason(reason)})"
+        if self.token_source is not None and self._found.is_set() and self._rejoin_task is None:
+            self._sink.on_link_interrupted(f"{why}; joining again with a fresh token")
+            self._rejoin_task = asyncio.get_running_loop().create_task(self._join_again(why))
+            return
+        self._lose(LinkError(why))
+
+    def _lose(self, error: LinkError) -> None:
+        self._lost = error
         self._found.set()  # wakes a discovery still under way, which raises _lost
-        self._sink.on_link_lost(self._lost)
+        if self._sink is not None:
+            self._sink.on_link_lost(error)
+
+    async def _join_again(self, why: str) -> None:
+        """Join with a fresh token within rejoin_timeout; the link is lost if that fails."""
+        assert self.token_source is not None
+        old, self._room = self._room, None
+        self._robot_present = False
+        reader, self._reader = self._reader, None
+        if reader is not None:
+            reader.cancel()
+        if old is not None:
+            await leave_room(old, timeout=1.0)
+        try:
+            room, url = await rejoin(
+                self._new_room,
+                self.token_source,
+                timeout_s=self.rejoin_timeout,
+                connect_timeout_s=self.connect_timeout,
+            )
+        except LinkError as error:
+            if not self._closing:
+                self._lose(LinkError(f"{why}, and {error}"))
+            return
+        finally:
+            self._rejoin_task = None
+        if self._closing:
+            await leave_room(room)
+            return
+        self._room, self.url = room, url
+        self.rejoins += 1
+        log.info("joined room %s again as %s", self.room_name, room.local_participant.identity)
+        for participant in room.remote_participants.values():
+            self._on_participant_connected(participant)
 
     # ------------------------------------------------------------- internals
     async def _read_telemetry(self, track: rtc.RemoteDataTrack) -> None:

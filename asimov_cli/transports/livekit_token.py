@@ -106,8 +106,11 @@ def read_claims(token: str) -> TokenClaims:
     )
 
 
-def check_token(token: str, *, needs_subscribe: bool) -> TokenClaims:
-    """The token's claims, or AuthError naming the grant or field that makes it unusable."""
+def check_token(token: str, *, needs_subscribe: bool, needs_publish: bool = True) -> TokenClaims:
+    """The token's claims, or AuthError naming the grant or field that makes it unusable.
+
+    `needs_publish=False` takes a watch-only token (a manager's observe role).
+    """
     claims = read_claims(token)
     if not claims.room_join:
         raise AuthError("the LiveKit token does not grant roomJoin")
@@ -115,7 +118,7 @@ def check_token(token: str, *, needs_subscribe: bool) -> TokenClaims:
         raise AuthError("the LiveKit token names no room (video.room is empty)")
     if not claims.identity:
         raise AuthError("the LiveKit token has no identity (sub is empty)")
-    if not claims.can_publish_data:
+    if needs_publish and not claims.can_publish_data:
         raise AuthError(
             f"the LiveKit token for room {claims.room} lacks canPublishData: "
             "commands cannot be sent"

@@ -22,6 +22,14 @@ _USER_ENV = (
     "LIVEKIT_API_SECRET",
     "ASIMOV_ROOM",
     "ASIMOV_ROBOT",
+    "ASIMOV_IDENTITY",
+    "ASIMOV_LABEL",
+    "MENLO_ROBOT",
+    "MENLO_MANAGER_URL",
+    "MENLO_CREDENTIAL",
+    "MENLO_MODE",
+    "MENLO_LIMITS",
+    "MENLO_HOME",
     "ASIMOV_PROFILE",
     "NO_COLOR",
     "FORCE_COLOR",
@@ -36,6 +44,9 @@ def clean_env(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
     config_dir = tmp_path / "config"
     config_dir.mkdir()
     monkeypatch.setenv("ASIMOV_CONFIG_DIR", str(config_dir))
+    menlo_home = tmp_path / "menlo"
+    menlo_home.mkdir(mode=0o700)
+    monkeypatch.setenv("MENLO_HOME", str(menlo_home))  # no saved robots but the test's own
     return config_dir
 
 

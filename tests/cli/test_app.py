@@ -62,7 +62,11 @@ def test_help_lists_the_connection_options(run: Run) -> None:
         "--token",
         "--api-key",
         "--api-secret",
+        "--identity",
         "--robot",
+        "--manager",
+        "--credential",
+        "--label",
         "--profile",
     ):
         assert option in result.stdout
@@ -74,7 +78,8 @@ def test_no_robot_is_a_one_line_usage_error(run: Run) -> None:
     assert result.exit_code == 2
     assert result.stdout == ""
     assert result.stderr == (
-        "asimov: error: no robot to talk to: pass --sim, or --url/LIVEKIT_URL (or a --profile)\n"
+        "asimov: error: no robot to talk to: pass --sim, --robot NAME (a saved robot: "
+        "`asimov setup`), --manager URL, or --url/LIVEKIT_URL (or a --profile)\n"
     )
 
 

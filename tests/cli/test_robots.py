@@ -232,7 +232,7 @@ def test_the_connection_options_room_and_robot_are_not_used(
 ) -> None:
     fake, seen = server
     fake.rooms = two_robots()
-    env = {"ASIMOV_ROOM": "robot-a", "ASIMOV_ROBOT": "cloud-bot"}
+    env = {"ASIMOV_ROOM": "robot-a", "ASIMOV_IDENTITY": "cloud-bot"}
     result = run(*KEYS, "--connect-timeout", "2.5", "robots", "--json", env=env)
     assert result.exit_code == 0, result.stderr
     assert [line["room"] for line in ndjson(result.stdout)] == ["robot-a", "robot-b"]

@@ -31,7 +31,9 @@ def test_bad_sim_options_are_one_line_and_exit_2(
     ("root", "message"),
     [
         (("--sim",), "`asimov sim` joins a LiveKit room"),
-        (("--robot", "r1"), "--robot names the robot to talk to"),
+        (("--identity", "r1"), "--identity before `sim` names the robot to talk to"),
+        (("--robot", "lab"), "--robot is for reaching a robot; `asimov sim` is one"),
+        (("--manager", "http://127.0.0.1:1"), "--manager is for reaching a robot"),
         (("--sim-set", "seed=1"), "--sim-set is for --sim"),
     ],
 )

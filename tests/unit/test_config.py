@@ -26,7 +26,7 @@ SETTINGS = [
     ("token", "LIVEKIT_TOKEN"),
     ("api_key", "LIVEKIT_API_KEY"),
     ("api_secret", "LIVEKIT_API_SECRET"),
-    ("robot", "ASIMOV_ROBOT"),
+    ("identity", "ASIMOV_IDENTITY"),
 ]
 
 
@@ -181,7 +181,8 @@ def test_sim_settings_need_sim() -> None:
     [
         (
             ConnectionOptions(),
-            r"^no robot to talk to: pass --sim, or --url/LIVEKIT_URL \(or a --profile\)$",
+            r"^no robot to talk to: pass --sim, --robot NAME \(a saved robot: `asimov setup`\), "
+            r"--manager URL, or --url/LIVEKIT_URL \(or a --profile\)$",
         ),
         (ConnectionOptions(url="robot.local"), "--url must start with ws://"),
         (ConnectionOptions(url="wss://x"), "^no credentials for wss://x: pass --token"),
@@ -323,4 +324,4 @@ def test_allow_version_skew_is_carried_through() -> None:
 
 def test_a_robot_identity_alone_can_stand_in_for_the_room() -> None:
     # The room is then looked up through the server API (connection.find_room).
-    validate_connection(ConnectionOptions(url="wss://x", api_key="k", api_secret="s", robot="r"))
+    validate_connection(ConnectionOptions(url="wss://x", api_key="k", api_secret="s", identity="r"))
