@@ -47,9 +47,10 @@ class _RefuseRedirects(urllib.request.HTTPRedirectHandler):
         return None  # urllib then raises the 3xx as an HTTPError
 
 
-# No ProxyHandler from the environment: the manager is on the robot's network and the
-# credential travels in clear over http://, so it goes straight there or not at all.
-_OPENER = urllib.request.build_opener(urllib.request.ProxyHandler({}), _RefuseRedirects)
+def _opener() -> urllib.request.OpenerDirector:
+    # No proxy from the environment: the manager is on the robot's network and the
+    # credential travels in clear over http://, so it goes straight there or not at all.
+    return urllib.request.build_opener(urllib.request.ProxyHandler({}), _RefuseRedirects)
 
 
 def shown(text: str, secret: str) -> str:
@@ -104,8 +105,8 @@ def _http_error(manager: str, exc: urllib.error.HTTPError, credential: str) -> M
     if 300 <= code < 400:
         location = shown(exc.headers.get("Location") or "nowhere", credential)
         return ManagerError(
-            f"the manager at {manager} answered {code} (a redirect to {location}), which is "
-            "never followed so the credential only goes where it was sent: "
+            f"the manager at {manager} answered {code} (a redirect to {location}); redirects "
+            "are not followed, so the credential goes only to the address given: "
             "give the manager's own address"
         )
     try:
@@ -140,11 +141,13 @@ def post_json(
         },
     )
     try:
-        with _OPENER.open(request, timeout=timeout_s) as response:
+        with _opener().open(request, timeout=timeout_s) as response:
             raw: bytes = response.read(MAX_ANSWER_BYTES + 1)
             content_type = response.headers.get("Content-Type") or "no Content-Type"
     except urllib.error.HTTPError as exc:
-        raise _http_error(manager, exc, credential) from None
+        with exc:  # it holds the connection open until closed
+            error = _http_error(manager, exc, credential)
+        raise error from None
     except http.client.HTTPException:
         raise ManagerError(
             f"the manager at {manager} answered something that is not HTTP: {TOO_OLD}"
