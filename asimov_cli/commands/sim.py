@@ -13,10 +13,15 @@ its protocols. `--protocol cloud` (the default): the `telemetry` data track at
 `--protocol sdk`: the `state` data track at 10 Hz, no events, RobotCommands from
 `commands` (and from the lossy `commands` data track of any participant), the
 RPC edge.getSystemInfo, and the attribute asimov.commands_track="1".
+
+`--manager [HOST:]PORT` also serves the robot's manager for the room: a client
+swaps a control or observe credential for the LiveKit URL, room and a token at
+`POST /api/livekit/token`, as with a real robot's manager.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from collections.abc import Callable, Coroutine
@@ -28,6 +33,7 @@ import typer
 from asimov_cli.commands import options
 from asimov_cli.commands.connection import sim_config
 from asimov_cli.commands.output import run_async, user_errors
+from asimov_cli.commands.sim_manager import ManagerPlan, manager_plan, serve_manager
 from asimov_cli.config import ConnectionFlags, ConnectionOptions, validate_connection
 from asimov_cli.session.errors import LinkError, UsageError
 
@@ -35,6 +41,7 @@ if TYPE_CHECKING:
     from asimov_cli.sim import ReceivedCommand, SimConfig
 
 ROBOT = "Robot"
+MANAGER = "Manager"
 DEFAULT_IDENTITY = "asimov-sim"
 
 
@@ -117,6 +124,47 @@ def sim(
             rich_help_panel=ROBOT,
         ),
     ] = None,
+    manager: Annotated[
+        str | None,
+        typer.Option(
+            "--manager",
+            metavar="[HOST:]PORT",
+            help="Also serve the robot's manager (POST /api/livekit/token) on HOST:PORT; "
+            "HOST defaults to the LiveKit URL's host if it is an IP address, else 127.0.0.1. "
+            "Needs --api-key and --api-secret.",
+            rich_help_panel=MANAGER,
+        ),
+    ] = None,
+    control_credential: Annotated[
+        str | None,
+        typer.Option(
+            "--control-credential",
+            metavar="C",
+            help="The manager's control credential (its tokens drive). "
+            "Default: generated and printed once. (env: ASIMOV_SIM_CONTROL_CREDENTIAL)",
+            rich_help_panel=MANAGER,
+        ),
+    ] = None,
+    observe_credential: Annotated[
+        str | None,
+        typer.Option(
+            "--observe-credential",
+            metavar="C",
+            help="The manager's observe credential (its tokens only watch). "
+            "Default: generated and printed once. (env: ASIMOV_SIM_OBSERVE_CREDENTIAL)",
+            rich_help_panel=MANAGER,
+        ),
+    ] = None,
+    token_ttl: Annotated[
+        float | None,
+        typer.Option(
+            "--token-ttl",
+            min=1.0,
+            metavar="S",
+            help="How long the manager's tokens are valid, in seconds (default: 6 hours).",
+            rich_help_panel=MANAGER,
+        ),
+    ] = None,
 ) -> None:
     """Run the simulated robot in a LiveKit room until Ctrl-C."""
     with user_errors():
@@ -159,7 +207,17 @@ def sim(
             *_protocol_setting(protocol, parent.get("protocol")),
         )
         config = sim_config((*explicit, *(settings or ())))
-    run_async(_serve(resolved, identity, config, record, duration))
+        assert resolved.url is not None  # validate_connection checked it
+        plan = manager_plan(
+            manager,
+            sfu_url=resolved.url,
+            api_key=resolved.api_key,
+            api_secret=resolved.api_secret,
+            control=control_credential,
+            observe=observe_credential,
+            token_ttl=token_ttl,
+        )
+    run_async(_serve(resolved, identity, config, record, duration, plan))
 
 
 def _protocol_setting(own: str | None, root: object) -> tuple[str, ...]:
@@ -175,6 +233,25 @@ def _protocol_setting(own: str | None, root: object) -> tuple[str, ...]:
 
 
 async def _serve(
+    conn: ConnectionOptions,
+    identity: str,
+    config: SimConfig,
+    record: Path | None,
+    duration: float | None,
+    plan: ManagerPlan | None = None,
+) -> None:
+    async with contextlib.AsyncExitStack() as stack:
+        if plan is not None:
+            from asimov_cli.transports.livekit_token import read_claims
+
+            # Listening before the robot joins: a port in use fails before anything is sent.
+            room = conn.room if not conn.token else read_claims(conn.token).room
+            assert conn.url is not None and room
+            await stack.enter_async_context(serve_manager(plan, sfu_url=conn.url, room=room))
+        await _serve_robot(conn, identity, config, record, duration)
+
+
+async def _serve_robot(
     conn: ConnectionOptions,
     identity: str,
     config: SimConfig,

@@ -43,11 +43,14 @@ def mint_token(
     robot: bool = False,
     attributes: Mapping[str, str] | None = None,
     ttl: timedelta = TOKEN_TTL,
+    can_publish_data: bool = True,
 ) -> str:
     """A signed token to join `room` as `identity`: data, subscribe; media only if `robot`.
 
     `attributes` are the participant attributes it joins with (a robot's
     asimov.commands_track): set by the token, they are there from the join on.
+    `can_publish_data=False` makes a watcher's token: it subscribes, but cannot
+    send data packets or call RPCs (a manager's observe role).
     """
     from livekit import api
 
@@ -55,7 +58,7 @@ def mint_token(
         room_join=True,
         room=room,
         can_publish=robot,
-        can_publish_data=True,
+        can_publish_data=can_publish_data,
         can_subscribe=True,
     )
     token = api.AccessToken(api_key, api_secret).with_identity(identity).with_grants(grants)

@@ -28,6 +28,7 @@ CORE_MODULES = [
     "asimov_cli.motion.trajectory_file",
     "asimov_cli.motion.trajectory_plan",
     "asimov_cli.sim",
+    "asimov_cli.sim.manager",
     "asimov_cli.transports.inprocess",
     "asimov_cli.config",
 ]
