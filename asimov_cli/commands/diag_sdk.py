@@ -7,7 +7,9 @@ report is the latest state once `--window` seconds of the link were measured,
 and with `--watch` one a second after that.
 
 `--json`: {protocol: "sdk", received_us, sequence, timestamp_us, system_info:
-{robot_model, robot_os_version} or null, system_info_error, state:
+{robot_model, robot_os_version, and any other key the robot gives, e.g. a
+simulator's simulated: "true" and simulator: "asimov-cli <version>"; values as
+text} or null, system_info_error, state:
 {current_mode, protocol_version, firmware_epoch_id, error_flags, eol_mode,
 battery, policy_timing, onnx_metrics, can_health}, link: {as for the cloud
 protocol}}. The RobotState fields are as `jsonify.message_dict` writes them.
@@ -168,6 +170,12 @@ def state_tables(frame: TelemetryFrame, info: dict[str, str] | None, error: str 
     if info is not None:
         rows.add_row("model", safe(info.get("robot_model", "?")))
         rows.add_row("OS version", safe(info.get("robot_os_version", "?")))
+        if info.get("simulated") == "true":
+            simulator = info.get("simulator")
+            rows.add_row(
+                "simulated",
+                Text("yes", style="yellow") + (safe(f" ({simulator})") if simulator else Text("")),
+            )
     else:
         unknown = f"unknown ({error or 'no edge.getSystemInfo'})"
         rows.add_row("model", Text(unknown, style="yellow"))

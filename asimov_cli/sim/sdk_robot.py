@@ -1,7 +1,13 @@
 """What the simulated robot does as an SDK-protocol firmware (base of SimRobot).
 
 It receives RobotCommands (`sim.sdk_wire` checks and translates them for the
-mode machine), keeps the boot's epoch, and answers edge.getSystemInfo.
+mode machine), keeps the boot's epoch (its state's; a command's is not
+checked), and answers edge.getSystemInfo.
+
+To edge.getSystemInfo it answers as a robot the vendor SDK supports (model
+`asimov_1` on Robot OS 0.2.3: the SDK refuses to connect to anything else),
+and says it is simulated in keys of its own that a reader of the two facts
+does not trip on: `"simulated": true` and `"simulator": "asimov-cli <version>"`.
 """
 
 from __future__ import annotations
@@ -16,8 +22,14 @@ from asimov_cli.sim.record import ReceivedCommand
 from asimov_cli.sim.sdk_state import StateBuilder
 from asimov_cli.sim.telemetry import TelemetryBuilder
 
-ROBOT_MODEL = "Asimov 1 (asimov-cli simulator)"
-"""What the simulated robot answers to edge.getSystemInfo as its `robot_model`."""
+ROBOT_MODEL = "asimov_1"
+"""The `robot_model` the simulated robot reports: the one model the vendor SDK supports."""
+
+ROBOT_OS_VERSION = "0.2.3"
+"""The `robot_os_version` it reports: the vendor SDK supports Robot OS 0.2.x from 0.2.3 on."""
+
+SIMULATOR = f"asimov-cli {__version__}"
+"""What the `simulator` key names: the program that is simulating the robot."""
 
 
 class SdkFirmware(ModeMachine):
@@ -35,14 +47,19 @@ class SdkFirmware(ModeMachine):
         return self.state.firmware_epoch_id
 
     def system_info(self) -> str:
-        """The answer to the RPC edge.getSystemInfo: {robot_model, robot_os_version} as JSON."""
+        """The answer to edge.getSystemInfo, as JSON (the module docstring says what)."""
         return json.dumps(
-            {"robot_model": ROBOT_MODEL, "robot_os_version": f"asimov-cli {__version__}"}
+            {
+                "robot_model": ROBOT_MODEL,
+                "robot_os_version": ROBOT_OS_VERSION,
+                "simulated": True,
+                "simulator": SIMULATOR,
+            }
         )
 
     def _handle_robot_command(self, payload: bytes, received_us: int, path: str) -> ReceivedCommand:
         """Check, translate and apply one RobotCommand; every packet is recorded."""
-        checked = sdk_wire.check_command(payload, self.firmware_epoch_id)
+        checked = sdk_wire.check_command(payload)
         cmd = checked.command
         if cmd is None:
             self.undecodable += 1

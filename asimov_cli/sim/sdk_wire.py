@@ -6,9 +6,13 @@ A command is read by the firmware's rules (facts §3) and *rejected*
 - the bytes do not parse as a RobotCommand;
 - it has a field this protocol does not know, at the top or inside its arm;
   that includes field 9, the maker's factory end-of-line arm;
-- `protocol_version` is not 1, `sequence` is 0, or `firmware_epoch_id` is
-  not the one of the robot's current boot;
+- `protocol_version` is not 1 or `sequence` is 0;
 - its shape is not one a client may send (`robot_io.check_robot_command`).
+
+`firmware_epoch_id` is read and recorded, never checked: the maker does not
+publish what the edge does with it, the vendor SDK (0.1.0) sends 0 in every
+command, and a robot drives for it (facts §3). So 0, the current boot's epoch
+and a stale one (a client that has not seen a restart yet) are all accepted.
 
 A command that passes is translated into the CloudCommand the mode machine
 already handles, so both protocols share one set of rules:
@@ -61,7 +65,7 @@ class Checked:
     eol: bool = False
 
 
-def check_command(payload: bytes, firmware_epoch_id: int) -> Checked:
+def check_command(payload: bytes) -> Checked:
     """Read one command packet by the firmware's rules (module docstring)."""
     cmd = decode_robot_command(payload)
     if cmd is None:
@@ -77,11 +81,6 @@ def check_command(payload: bytes, firmware_epoch_id: int) -> Checked:
         )
     if cmd.sequence == 0:
         return Checked(cmd, "sequence 0")
-    if cmd.firmware_epoch_id != firmware_epoch_id:
-        return Checked(
-            cmd,
-            f"firmware_epoch_id {cmd.firmware_epoch_id} is not this boot's {firmware_epoch_id}",
-        )
     try:
         check_robot_command(cmd)
     except codec.CommandError as error:

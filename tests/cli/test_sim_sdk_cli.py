@@ -14,6 +14,7 @@ from asimov_protocol.v1 import asimov_command_pb2 as maker_cmd
 from asimov_protocol.v1 import asimov_common_pb2 as maker_common
 from cli_helpers import Run
 
+from asimov_cli import __version__
 from asimov_cli.sim import SimRobot
 from asimov_cli.wire.protocols import WireProtocol
 
@@ -61,8 +62,20 @@ def test_diag_shows_the_robots_answer_to_get_system_info(run: Run) -> None:
     result = run(*SDK, "diag", "--json")
     assert result.exit_code == 0, result.stderr
     info = json.loads(result.stdout)["system_info"]
-    assert info["robot_model"] == "Asimov 1 (asimov-cli simulator)"
-    assert info["robot_os_version"].startswith("asimov-cli ")
+    assert info == {
+        "robot_model": "asimov_1",
+        "robot_os_version": "0.2.3",
+        "simulated": "true",  # the robot's non-string values are kept as their JSON
+        "simulator": f"asimov-cli {__version__}",
+    }
+
+
+def test_diag_says_the_robot_is_simulated(run: Run) -> None:
+    result = run(*SDK, "diag", "--window", "0.2")
+    assert result.exit_code == 0, result.stderr
+    lines = [" ".join(line.split()) for line in result.stdout.splitlines()]
+    assert "model asimov_1" in lines and "OS version 0.2.3" in lines
+    assert f"simulated yes (asimov-cli {__version__})" in lines
 
 
 def test_a_restart_releases_a_walk(run: Run, sim_robots: list[SimRobot]) -> None:

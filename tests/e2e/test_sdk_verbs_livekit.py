@@ -124,7 +124,8 @@ def test_the_readers_find_an_sdk_robot_and_say_so(env: dict[str, str], tmp_path:
     assert diag.returncode == 0, diag.stderr
     report = json.loads(diag.stdout)
     assert report["protocol"] == "sdk" and report["system_info_error"] is None
-    assert "simulator" in report["system_info"]["robot_model"]  # from edge.getSystemInfo
+    assert report["system_info"]["robot_model"] == "asimov_1"  # from edge.getSystemInfo
+    assert report["system_info"]["simulated"] == "true"
     assert report["state"]["battery"]["soc_percent"] > 0 and report["state"]["can_health"]
     assert stats.returncode == 0, stats.stderr
     assert json.loads(stats.stdout)["protocol"] == "sdk"

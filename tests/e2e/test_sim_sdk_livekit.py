@@ -91,10 +91,12 @@ async def test_an_sdk_robot_in_the_room(
     assert "telemetry" not in tracks and tracks["state"].publisher_identity == IDENTITY
     assert len(state.joint_pos) == 25 and state.protocol_version == 1 and state.sequence >= 1
     assert json.loads(info) == {
-        "robot_model": "Asimov 1 (asimov-cli simulator)",
-        "robot_os_version": json.loads(info)["robot_os_version"],
+        "robot_model": "asimov_1",
+        "robot_os_version": "0.2.3",
+        "simulated": True,
+        "simulator": json.loads(info)["simulator"],
     }
-    assert json.loads(info)["robot_os_version"].startswith("asimov-cli ")
+    assert json.loads(info)["simulator"].startswith("asimov-cli ")
     assert system_packets == []
     line = lossy_lines(record)[0]
     assert {k: line[k] for k in ("applied", "kind", "mode", "arm", "eol", "mode_after")} == {

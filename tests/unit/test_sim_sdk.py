@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 
 import pytest
 from asimov_protocol.v1 import asimov_command_pb2 as maker_cmd
@@ -76,6 +77,11 @@ class Client:
         cmd = self.command(mode=2, command_control=0)
         cmd.policy.vx, cmd.policy.vyaw = vx, vyaw
         return self.send(cmd, **kw)
+
+    def velocity_with_epoch(self, epoch: int, vx: float) -> ReceivedCommand:
+        cmd = self.command(mode=2, command_control=0, firmware_epoch_id=epoch)
+        cmd.policy.vx = vx
+        return self.send(cmd)
 
     def target(self, positions: list[float], kp: list[float] | None = None) -> ReceivedCommand:
         cmd = self.command(mode=2, command_control=1)
@@ -212,7 +218,6 @@ REJECTED = {
     "protocol_version 2": lambda c: c.command(mode=1, protocol_version=2),
     "protocol_version 0": lambda c: c.command(mode=1, protocol_version=0),
     "sequence 0": lambda c: c.command(mode=1, sequence=0),
-    "firmware_epoch_id": lambda c: c.command(mode=1, firmware_epoch_id=c.sim.firmware_epoch_id + 1),
     "MOVE command with control 0 cannot carry nothing": lambda c: c.command(mode=2),
     "STAND or DAMP command carries the mode alone": lambda c: c.command(
         mode=1, policy=maker_cmd.VelocityCommand(vx=0.1)
@@ -272,6 +277,33 @@ def test_velocity_before_the_robot_is_armed_is_ignored_then_walks() -> None:
     assert client.velocity(vx=0.2).note == "ignored: velocity before the robot is armed"
     sim.step(2.0)
     assert sim.armed and client.velocity(vx=0.2).mode_after is RobotMode.MOVE
+
+
+def test_the_vendor_sdks_epoch_0_drives_the_robot() -> None:
+    """SDK 0.1.0 sends firmware_epoch_id 0 in every command: balance() must reach MOVE."""
+    sim = sdk_robot(start_mode="DAMP", armed=False)
+    client = Client(sim)
+    assert client.send(client.command(mode=1, firmware_epoch_id=0)).applied  # STAND
+    sim.step(2.5)  # the stand ramp, then upright for the arming hold
+    assert sim.armed
+    balance = client.command(mode=2, command_control=0, firmware_epoch_id=0)
+    balance.policy.SetInParent()  # MOVE + POLICY with a zero velocity
+    record = client.send(balance)
+    assert record.applied and not record.rejection and record.mode_after is RobotMode.MOVE
+    sim.step(0.2)
+    assert mode_name(state_of(sim)) == "CONTROL_MODE_MOVE"
+    walk = client.command(mode=2, command_control=0, firmware_epoch_id=0)
+    walk.policy.vx = 0.3
+    assert client.send(walk).applied and sim.walking_velocity.vx == pytest.approx(0.3)
+    assert [r.as_record()["firmware_epoch_id"] for r in sim.commands] == [0, 0, 0]
+
+
+@pytest.mark.parametrize("offset", [1, 12345])
+def test_any_other_epoch_is_accepted_too(offset: int) -> None:
+    sim = sdk_robot()
+    client = Client(sim)
+    record = client.velocity_with_epoch(sim.firmware_epoch_id + offset, vx=0.2)
+    assert record.applied and record.mode_after is RobotMode.MOVE
 
 
 def test_velocity_is_capped_at_the_firmware_caps() -> None:
@@ -362,8 +394,9 @@ def test_restart_knob_reboots_once_with_a_new_epoch_and_sequence() -> None:
     assert after.timestamp_us < 3_000_000 < before.timestamp_us  # the firmware clock restarted
     assert mode_name(after) == "CONTROL_MODE_DAMP"
     assert after.last_cmd_sequence == 0
+    # A client that has not seen the restart yet still drives: the epoch is not checked.
     stale = client.send(client.command(mode=1, firmware_epoch_id=old_epoch))
-    assert "firmware_epoch_id" in stale.rejection
+    assert stale.applied and not stale.rejection
     assert client.mode("STAND").applied
     sim.step(5.0)
     assert sim.restarts == 1
@@ -379,11 +412,56 @@ def test_no_events_at_all() -> None:
     assert sim.pop_events() == [] and not sim.events.pending
 
 
-def test_system_info_answers_model_and_version() -> None:
+def test_system_info_answers_as_a_supported_robot_and_says_it_is_simulated() -> None:
     assert json.loads(sdk_robot().system_info()) == {
-        "robot_model": "Asimov 1 (asimov-cli simulator)",
-        "robot_os_version": f"asimov-cli {__version__}",
+        "robot_model": "asimov_1",
+        "robot_os_version": "0.2.3",
+        "simulated": True,
+        "simulator": f"asimov-cli {__version__}",
     }
+
+
+# The vendor SDK's (0.1.0) rule for edge.getSystemInfo, from facts §3 and §7: a JSON object
+# of at most 4096 bytes, no key twice, `robot_model` a non-empty string without surrounding
+# space, `robot_os_version` MAJOR.MINOR.PATCH (an optional pre-release or dev suffix), and
+# the target supported: asimov_1 on Robot OS 0.2, from 0.2.3 on.
+_NUMBER = r"(?:0|[1-9][0-9]*)"
+_OS_VERSION = re.compile(
+    rf"(?P<major>{_NUMBER})\.(?P<minor>{_NUMBER})\.(?P<patch>{_NUMBER})"
+    rf"(?:\.dev\.[0-9]{{12}}\.[0-9a-f]{{7,40}}(?:\.dirty\.[0-9]{{12}})?"
+    rf"|[-.]?(?:rc|dev|a|b|alpha|beta)\.?{_NUMBER})?"
+)
+
+
+def sdk_accepts(document: bytes) -> bool:
+    if len(document) > 4096:
+        return False
+
+    def unique(pairs: list[tuple[str, object]]) -> dict[str, object]:
+        keys = [key for key, _ in pairs]
+        assert len(keys) == len(set(keys)), keys
+        return dict(pairs)
+
+    facts = json.loads(document, object_pairs_hook=unique)
+    if not isinstance(facts, dict):
+        return False
+    model, version = facts.get("robot_model"), facts.get("robot_os_version")
+    if not isinstance(model, str) or not model or model.strip() != model:
+        return False
+    match = _OS_VERSION.fullmatch(version) if isinstance(version, str) else None
+    if match is None:
+        return False
+    numbers = (int(match["major"]), int(match["minor"]), int(match["patch"]))
+    return model == "asimov_1" and numbers[:2] == (0, 2) and numbers[2] >= 3
+
+
+def test_system_info_passes_the_vendor_sdks_target_check() -> None:
+    assert sdk_accepts(sdk_robot().system_info().encode())
+    # The rule as written here refuses what the SDK refused before this answer changed.
+    refused = {"robot_model": "Asimov 1 (asimov-cli simulator)", "robot_os_version": "asimov-cli 0"}
+    assert not sdk_accepts(json.dumps(refused).encode())
+    assert not sdk_accepts(b'{"robot_model": "asimov_1", "robot_os_version": "0.2.2"}')
+    assert not sdk_accepts(b'{"robot_model": "asimov_1", "robot_os_version": "0.3.0"}')
 
 
 class _Sink:
