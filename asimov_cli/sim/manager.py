@@ -137,7 +137,11 @@ class Answer:
 
 
 class SimManager:
-    """The token endpoint of one room, served on `host:port` while the block runs."""
+    """The token endpoint of one room, served on `host:port` while the block runs.
+
+    `url` is the loopback SFU URL it answers, `room` the room, `minted` how many
+    tokens it has minted. `start` listens, `close` (or leaving `async with`) stops.
+    """
 
     def __init__(
         self,
