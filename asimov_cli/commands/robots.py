@@ -1,103 +1,86 @@
-"""`asimov robots`: the robots in a LiveKit project, found through the server API.
+"""`asimov robots`: the saved robots (shared with the maker's `menlo`), and a LiveKit project's.
 
-It asks the server (asimov_cli.transports.livekit_rooms) for every room's
-participants, the way `lk room list` lists rooms, and shows those that publish
-a robot's data track (asimov_cli.commands.robots_view). It needs the server's
-URL and credentials, never a room or a robot: the connection options' room
-(the global --room, ASIMOV_ROOM, a profile's) and robot are not used; the
-verb's own `--room` limits the listing to one room. As for every verb, a token
-is used as given when there is one; otherwise the API key and secret sign each
-call.
+The store is `$MENLO_HOME/robots.toml` (asimov_cli.access.store). `asimov
+robots` lists it, `add` saves one (asimov_cli.commands.robots_add), `use` picks
+the default, `remove` forgets one; `live` asks a LiveKit server which robots are
+in its rooms (asimov_cli.commands.robots_live).
 """
 
 from __future__ import annotations
 
-import dataclasses
-from typing import TYPE_CHECKING, Annotated
+import os
+from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from asimov_cli.commands.options import connection_options
-from asimov_cli.commands.output import run_async, user_errors
-from asimov_cli.config import validate_connection
-from asimov_cli.session.errors import UsageError
+from asimov_cli.access.store import (
+    RobotStore,
+    load_store,
+    remove_robot,
+    save_store,
+    set_default,
+    store_path,
+)
+from asimov_cli.commands.output import user_errors, warn, write_line
+from asimov_cli.commands.robots_add import add
+from asimov_cli.commands.robots_live import live
 
-if TYPE_CHECKING:
-    from asimov_cli.config import ConnectionOptions
-    from asimov_cli.transports.livekit_rooms import RoomParticipants
+Name = Annotated[str, typer.Argument(metavar="NAME", help="A saved robot's name.")]
 
 
 def register(app: typer.Typer) -> None:
-    """Add `robots` to the root app."""
-    app.command("robots")(robots)
+    """Add `robots` and its sub-commands to the root app."""
+    robots_app = typer.Typer()
+    robots_app.callback(invoke_without_command=True)(robots)
+    robots_app.command("add")(add)
+    robots_app.command("use")(use)
+    robots_app.command("remove")(remove)
+    robots_app.command("live")(live)
+    app.add_typer(robots_app, name="robots")
 
 
 def robots(
     ctx: typer.Context,
-    room: Annotated[
-        str | None, typer.Option("--room", metavar="ROOM", help="List only this room.")
-    ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="One JSON object per robot.")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="One JSON list of the saved robots, no credential.")
+    ] = False,
 ) -> None:
-    """List the robots in the LiveKit project: room, identity, protocol, since when.
+    """List the saved robots (add, use, remove them); `robots live` lists a LiveKit project's.
 
-    Needs --url and an API key and secret (or a token) with the roomList and
-    roomAdmin grants; no room. A robot publishes the telemetry track (cloud
-    protocol) or the state track (sdk).
+    The saved robots are those of `$MENLO_HOME/robots.toml` (default
+    ~/.menlo/robots.toml), shared with the maker's `menlo`; `*` marks the
+    default. A credential is never shown.
     """
-    options = connection_options(ctx)
-    with user_errors():
-        check_credentials(options)
-        if room is not None and not room.strip():
-            raise UsageError("--room needs a room name")
-    rooms = run_async(_list(options, room))
-
-    import time
-
-    from asimov_cli.commands.robots_view import find_robots, searched_rooms, show_robots
-
-    searched = f"room {room}" if room is not None else searched_rooms(len(rooms))
-    show_robots(find_robots(rooms), searched, as_json=as_json, now_ms=time.time_ns() // 1_000_000)
-
-
-def check_credentials(options: ConnectionOptions) -> None:
-    """UsageError unless `options` name a LiveKit server and a way to sign in to its API."""
-    if options.sim or options.replay:
-        given = "--sim" if options.sim else "--replay"
-        raise UsageError(f"`asimov robots` asks a LiveKit server for its rooms; {given} has none")
-    if options.record:
-        raise UsageError("`asimov robots` opens no robot session: there is nothing to --record")
-    if not options.url:
-        raise UsageError(
-            "`asimov robots` needs the LiveKit server: pass --url (LIVEKIT_URL) or a --profile"
-        )
-    # The URL and the timeouts only (a stand-in token skips the room checks); credentials next.
-    validate_connection(dataclasses.replace(options, token="-"))
-    if options.token:
+    if ctx.invoked_subcommand is not None:
         return
-    if bool(options.api_key) != bool(options.api_secret):
-        missing = (
-            "--api-secret (LIVEKIT_API_SECRET)"
-            if options.api_key
-            else "--api-key (LIVEKIT_API_KEY)"
-        )
-        raise UsageError(f"`asimov robots` needs {missing} too")
-    if not options.api_key:
-        raise UsageError(
-            f"no credentials for {options.url}: pass --api-key and --api-secret "
-            "(LIVEKIT_API_KEY, LIVEKIT_API_SECRET), or --token (LIVEKIT_TOKEN)"
-        )
+    from asimov_cli.commands.robots_saved_view import show_saved
+
+    path, store = _open_store()
+    show_saved(store, str(path), as_json=as_json)
 
 
-async def _list(options: ConnectionOptions, room: str | None) -> list[RoomParticipants]:
-    from asimov_cli.transports.livekit_rooms import ServerAccess, list_room_participants
+def use(name: Name) -> None:
+    """Make a saved robot the default."""
+    path, store = _open_store()
+    with user_errors():
+        save_store(set_default(store, name), path)
+    write_line(f"default robot: {name}")
 
-    assert options.url is not None  # check_credentials made sure
-    access = ServerAccess(
-        url=options.url,
-        api_key=options.api_key,
-        api_secret=options.api_secret,
-        token=options.token,
-        timeout_s=options.connect_timeout,
-    )
-    return await list_room_participants(access, room)
+
+def remove(name: Name) -> None:
+    """Forget a saved robot (and the default, if it was the default)."""
+    path, store = _open_store()
+    with user_errors():
+        save_store(remove_robot(store, name), path)
+    note = "; there is no default robot now" if store.default == name else ""
+    write_line(f"removed {name}{note}")
+
+
+def _open_store() -> tuple[Path, RobotStore]:
+    path = store_path(os.environ)
+    with user_errors():
+        store = load_store(path)
+    for warning in store.warnings:
+        warn(warning)
+    return path, store

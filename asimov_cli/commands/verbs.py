@@ -81,7 +81,12 @@ VERBS: tuple[Verb, ...] = (
     Verb(
         "robots",
         _PACKAGE + "robots",
-        "List the robots in the LiveKit project: room, identity, protocol, since when.",
+        "List the saved robots (add, use, remove them); `robots live` lists a LiveKit project's.",
+    ),
+    Verb(
+        "setup",
+        _PACKAGE + "setup",
+        "Save a robot by answering questions on the terminal, then check that it answers.",
     ),
     Verb(
         "tail",

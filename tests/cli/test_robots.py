@@ -1,4 +1,4 @@
-"""`asimov robots`: which participants are robots, how they are shown, and every refusal.
+"""`asimov robots live`: which participants are robots, how they are shown, and every refusal.
 
 The server's answers are made up here (real livekit-api messages from a fake
 RoomService), so these tests need no server; tests/e2e/test_robots_livekit.py
@@ -162,7 +162,7 @@ def test_json_is_one_object_per_robot_and_nothing_else(
 ) -> None:
     fake, _ = server
     fake.rooms = two_robots()
-    result = run(*KEYS, "robots", "--json")
+    result = run(*KEYS, "robots", "live", "--json")
     assert result.exit_code == 0, result.stderr
     assert ndjson(result.stdout) == [
         {
@@ -190,8 +190,8 @@ def test_an_ambiguous_robot_is_shown_and_said_so(
 ) -> None:
     fake, _ = server
     fake.rooms = {"lab": [participant("twin", "telemetry", "state")]}
-    human = run(*KEYS, "robots")
-    as_json = run(*KEYS, "robots", "--json")
+    human = run(*KEYS, "robots", "live")
+    as_json = run(*KEYS, "robots", "live", "--json")
     assert human.exit_code == as_json.exit_code == 0
     assert human.stdout.splitlines()[1].split()[:3] == ["lab", "twin", "ambiguous"]
     assert [line["protocol"] for line in ndjson(as_json.stdout)] == ["ambiguous"]
@@ -207,9 +207,9 @@ def test_no_robots_is_one_clear_line_and_exit_0(
 ) -> None:
     fake, _ = server
     fake.rooms = {"empty": [], "people": [participant("operator")]}
-    human = run(*KEYS, "robots")
-    as_json = run(*KEYS, "robots", "--json")
-    one_room = run(*KEYS, "robots", "--room", "nowhere")
+    human = run(*KEYS, "robots", "live")
+    as_json = run(*KEYS, "robots", "live", "--json")
+    one_room = run(*KEYS, "robots", "live", "--room", "nowhere")
     assert (human.exit_code, as_json.exit_code, one_room.exit_code) == (0, 0, 0)
     assert human.stdout == "no robots found in 2 rooms\n"
     assert as_json.stdout == as_json.stderr == ""
@@ -221,7 +221,7 @@ def test_room_asks_only_for_that_rooms_participants(
 ) -> None:
     fake, _ = server
     fake.rooms = two_robots()
-    result = run(*KEYS, "robots", "--room", "robot-b", "--json")
+    result = run(*KEYS, "robots", "live", "--room", "robot-b", "--json")
     assert result.exit_code == 0, result.stderr
     assert [line["identity"] for line in ndjson(result.stdout)] == ["sdk-bot"]
     assert fake.calls == ["ListParticipants robot-b"]  # no ListRooms: roomAdmin is enough
@@ -233,7 +233,7 @@ def test_the_connection_options_room_and_robot_are_not_used(
     fake, seen = server
     fake.rooms = two_robots()
     env = {"ASIMOV_ROOM": "robot-a", "ASIMOV_ROBOT": "cloud-bot"}
-    result = run(*KEYS, "--connect-timeout", "2.5", "robots", "--json", env=env)
+    result = run(*KEYS, "--connect-timeout", "2.5", "robots", "live", "--json", env=env)
     assert result.exit_code == 0, result.stderr
     assert [line["room"] for line in ndjson(result.stdout)] == ["robot-a", "robot-b"]
     assert fake.calls[0] == "ListRooms"
@@ -244,7 +244,7 @@ def test_a_token_is_used_as_given(
     run: Run, server: tuple[FakeRoomService, list[ServerAccess]]
 ) -> None:
     _, seen = server
-    result = run("--url", URL, "--token", "a.b.c", "robots", env={"LIVEKIT_API_KEY": "key"})
+    result = run("--url", URL, "--token", "a.b.c", "robots", "live", env={"LIVEKIT_API_KEY": "key"})
     assert result.exit_code == 0, result.stderr
     assert seen[0].token == "a.b.c"
 
@@ -258,8 +258,8 @@ def test_room_and_identity_are_escaped_for_people_and_exact_in_json(
 ) -> None:
     fake, _ = server
     fake.rooms = {HOSTILE_ROOM: [participant(HOSTILE_IDENTITY, "telemetry", "state")]}
-    human = run(*KEYS, "robots")
-    as_json = run(*KEYS, "robots", "--json")
+    human = run(*KEYS, "robots", "live")
+    as_json = run(*KEYS, "robots", "live", "--json")
     row = human.stdout.splitlines()[1].split()
     assert row[:2] == ["lab\\x1b[2J[bold]x[/bold]", "bot\\u202e\\x07"]
     for text in (human.stdout, human.stderr, as_json.stderr):
@@ -307,7 +307,7 @@ def test_a_refusal_is_one_line_and_exit_1(
     fake, _ = server
     fake.rooms = two_robots()
     fake.errors[failing] = error
-    result = run(*KEYS, "robots", "--json")
+    result = run(*KEYS, "robots", "live", "--json")
     assert result.exit_code == 1
     assert result.stdout == ""
     (shown,) = result.stderr.splitlines()
@@ -320,7 +320,7 @@ def test_a_room_that_closed_while_listing_is_left_out(
     fake, _ = server
     fake.rooms = two_robots()
     fake.errors["robot-a"] = server_error("not_found", "room not found", 404)
-    result = run(*KEYS, "robots", "--json")
+    result = run(*KEYS, "robots", "live", "--json")
     assert result.exit_code == 0, result.stderr
     assert [line["room"] for line in ndjson(result.stdout)] == ["robot-b"]
 
@@ -328,20 +328,23 @@ def test_a_room_that_closed_while_listing_is_left_out(
 @pytest.mark.parametrize(
     ("args", "line"),
     [
-        ((), "`asimov robots` needs the LiveKit server: pass --url (LIVEKIT_URL) or a --profile"),
+        (
+            (),
+            "`asimov robots live` needs the LiveKit server: pass --url (LIVEKIT_URL) or a --profile",
+        ),
         (("--url", URL), f"no credentials for {URL}: pass --api-key and --api-secret"),
-        (("--url", URL, "--api-key", "k"), "`asimov robots` needs --api-secret"),
-        (("--url", URL, "--api-secret", "s"), "`asimov robots` needs --api-key"),
+        (("--url", URL, "--api-key", "k"), "`asimov robots live` needs --api-secret"),
+        (("--url", URL, "--api-secret", "s"), "`asimov robots live` needs --api-key"),
         (("--url", "ftp://x", "--token", "t"), "--url must start with ws://"),
-        (("--sim",), "`asimov robots` asks a LiveKit server for its rooms; --sim has none"),
-        ((*KEYS, "--record", "x.mcap"), "`asimov robots` opens no robot session"),
+        (("--sim",), "`asimov robots live` asks a LiveKit server for its rooms; --sim has none"),
+        ((*KEYS, "--record", "x.mcap"), "`asimov robots live` opens no robot session"),
     ],
 )
 def test_missing_credentials_or_server_is_a_usage_error(
     run: Run, server: tuple[FakeRoomService, list[ServerAccess]], args: Sequence[str], line: str
 ) -> None:
     fake, seen = server
-    result = run(*args, "robots")
+    result = run(*args, "robots", "live")
     assert result.exit_code == 2
     assert result.stderr.startswith(f"asimov: error: {line}")
     assert len(result.stderr.splitlines()) == 1
@@ -351,7 +354,7 @@ def test_missing_credentials_or_server_is_a_usage_error(
 def test_an_empty_room_name_is_a_usage_error(
     run: Run, server: tuple[FakeRoomService, list[ServerAccess]]
 ) -> None:
-    result = run(*KEYS, "robots", "--room", " ")
+    result = run(*KEYS, "robots", "live", "--room", " ")
     assert result.exit_code == 2
     assert result.stderr == "asimov: error: --room needs a room name\n"
 
@@ -376,7 +379,7 @@ def silent_port() -> Iterator[int]:
 
 def test_a_closed_port_is_one_line_and_exit_1(run: Run, closed_port: int) -> None:
     url = f"ws://127.0.0.1:{closed_port}"
-    result = run("--url", url, "--api-key", "key", "--api-secret", "secret", "robots")
+    result = run("--url", url, "--api-key", "key", "--api-secret", "secret", "robots", "live")
     assert result.exit_code == 1
     assert result.stdout == ""
     assert result.stderr == (
@@ -389,7 +392,7 @@ def test_a_server_that_never_answers_is_given_up_after_the_connect_timeout(
 ) -> None:
     url = f"http://127.0.0.1:{silent_port}"
     args = ("--url", url, "--token", "a.b.c", "--connect-timeout", "0.3")
-    result = run(*args, "robots")
+    result = run(*args, "robots", "live")
     assert result.exit_code == 1
     assert result.stderr == (
         f"asimov: error: the LiveKit server at {url} did not answer within 0.3 s\n"

@@ -1,8 +1,8 @@
-"""`asimov robots` against a real livekit-server: two simulated robots, one of each protocol.
+"""`asimov robots live` against a real livekit-server: two simulated robots, one of each protocol.
 
 `asimov sim` (cloud, publishing `telemetry`) and `asimov sim --protocol sdk`
 (publishing `state`, with the commands-track attribute) join rooms of their
-own; `asimov robots` finds both through the server API with the dev key, and
+own; `asimov robots live` finds both through the server API with the dev key, and
 only the rooms' names and credentials, never a robot's identity.
 """
 
@@ -31,9 +31,9 @@ def test_robots_lists_a_cloud_and_an_sdk_robot(env: dict[str, str], room_name: s
         robot(env, "--protocol", "sdk", "--room", sdk_room, "--identity", "sdk-bot"),
     ):
         after_ms = time.time_ns() // 1_000_000
-        listed = run(env, "robots", "--json")
-        human = run(env, "robots")
-        one_room = run(env, "robots", "--room", sdk_room, "--json")
+        listed = run(env, "robots", "live", "--json")
+        human = run(env, "robots", "live")
+        one_room = run(env, "robots", "live", "--room", sdk_room, "--json")
         # `--robot` alone: the room is looked up through the same server API.
         roomless = {k: v for k, v in env.items() if k != "ASIMOV_ROOM"}
         found = run(roomless, "--robot", "sdk-bot", "tail", "telemetry", "--once", "--json")
@@ -77,7 +77,7 @@ def test_a_token_without_room_list_is_refused_naming_the_grant(
     env: dict[str, str], livekit: harness.LiveKitServer, room_name: str
 ) -> None:
     token = mint_token(livekit.api_key, livekit.api_secret, room_name, "operator")  # join only
-    result = run(env, "--token", token, "robots")
+    result = run(env, "--token", token, "robots", "live")
     assert result.returncode == 1
     assert result.stdout == ""
     assert result.stderr.startswith(
@@ -90,7 +90,7 @@ def test_a_closed_port_is_one_line_and_exit_1(env: dict[str, str]) -> None:
     with socket.socket() as closed:  # bound, never listening: connections are refused
         closed.bind(("127.0.0.1", 0))
         url = f"ws://127.0.0.1:{closed.getsockname()[1]}"
-        result = run(env, "--url", url, "robots")
+        result = run(env, "--url", url, "robots", "live")
     assert result.returncode == 1
     assert result.stdout == ""
     assert result.stderr == (
