@@ -30,6 +30,7 @@ CORE_MODULES = [
     "asimov_cli.sim",
     "asimov_cli.transports.inprocess",
     "asimov_cli.config",
+    "asimov_cli.access.store",
 ]
 UI_PACKAGES = {"typer", "rich", "textual", "click"}
 
