@@ -330,7 +330,8 @@ def test_a_room_that_closed_while_listing_is_left_out(
     [
         (
             (),
-            "`asimov robots live` needs the LiveKit server: pass --url (LIVEKIT_URL) or a --profile",
+            "`asimov robots live` needs the LiveKit server: pass --url (LIVEKIT_URL) or a "
+            "--profile",
         ),
         (("--url", URL), f"no credentials for {URL}: pass --api-key and --api-secret"),
         (("--url", URL, "--api-key", "k"), "`asimov robots live` needs --api-secret"),

@@ -1,4 +1,4 @@
-"""`asimov robots` over the saved robots: list, add, use, remove; what is printed and what is written.
+"""`asimov robots` over the saved robots (list, add, use, remove): what is printed, what is written.
 
 Each test has a MENLO_HOME of its own (0700). The live check is the lead's
 (asimov_cli.commands.robot_check); here it is replaced by a coroutine that

@@ -260,7 +260,7 @@ def test_a_failed_write_keeps_the_old_file_and_removes_its_temporary(
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(store_module.os, "replace", full_disk)
-    with pytest.raises(StoreWriteError, match="cannot write .*: No space left on device"):
+    with pytest.raises(StoreWriteError, match=r"cannot write .*: No space left on device"):
         save_store(RobotStore(), path)
     assert path.read_text() == VENDOR_TEXT
     assert os.listdir(path.parent) == ["robots.toml"]

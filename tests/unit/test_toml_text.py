@@ -1,4 +1,4 @@
-"""The TOML writer: whatever `tomllib` can read, `dumps` writes as text `tomllib` reads back equal."""
+"""The TOML writer: what `tomllib` reads, `dumps` writes as text that reads back equal."""
 
 from __future__ import annotations
 
