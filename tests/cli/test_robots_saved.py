@@ -47,7 +47,7 @@ vyaw = 0.8
 def home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """A MENLO_HOME of the test's own; returns the store's path (not created)."""
     menlo = tmp_path / "menlo"
-    menlo.mkdir(mode=0o700)
+    menlo.mkdir(mode=0o700, exist_ok=True)
     monkeypatch.setenv("MENLO_HOME", str(menlo))
     return menlo / "robots.toml"
 
@@ -281,11 +281,12 @@ def test_a_failed_check_saves_nothing_and_exits_with_its_code(
     assert saved.read_text() == VENDOR
 
 
-def test_without_no_check_today_the_check_says_it_is_not_there(run: Run, home: Path) -> None:
+def test_a_udp_robot_cannot_be_checked_yet(run: Run, home: Path) -> None:
     result = run("robots", "add", "bench", "--udp", "10.0.0.9")
     assert result.exit_code == 2
     assert result.stderr == (
-        "asimov: error: live checks are not available yet: use --no-check; nothing was saved\n"
+        "asimov: error: bench is saved for UDP alone, which asimov cannot check yet: "
+        "use --no-check; nothing was saved\n"
     )
     assert not home.exists()
 

@@ -82,7 +82,7 @@ class Child:
 @pytest.fixture
 def home(tmp_path: Path) -> Path:
     menlo = tmp_path / "menlo"
-    menlo.mkdir(mode=0o700)
+    menlo.mkdir(mode=0o700, exist_ok=True)
     return menlo
 
 
@@ -139,7 +139,7 @@ def test_a_failed_check_asks_and_saves_nothing_by_default(
     child.answer("Robot address (IP or hostname): ", "10.0.0.9")
     child.answer("Save anyway? [y/N] ", "")
     assert child.wait() == 4
-    assert "the check failed: live checks are not available yet" in child.text()
+    assert "the check failed: bench is saved for UDP alone, which asimov cannot check yet" in child.text()
     assert not (home / "robots.toml").exists()
 
 

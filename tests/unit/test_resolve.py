@@ -90,8 +90,8 @@ def test_a_saved_robot_gives_its_manager_credential_and_limits() -> None:
     assert options.manager == "http://10.0.0.5" and options.credential == "lab-secret"
     assert options.saved_robot == "lab" and options.limits == (0.2, 0.1, 0.3)
     assert options.source == "saved robot lab (--robot)"
-    assert "saved robot lab" in options.target
-    with pytest.raises(UsageError, match="known"):
+    assert options.target == "robot lab through its manager at http://10.0.0.5"
+    with pytest.raises(UsageError, match="saved: lab, shop"):
         of(ConnectionFlags(robot="nope"), store=STORE)
 
 
@@ -138,8 +138,10 @@ def test_saved_robots_asimov_cannot_drive_yet_are_refused_with_one_line() -> Non
     bare = SavedRobot(name="b", mode="livekit", manager_url="http://x")
     with pytest.raises(UsageError, match="saved robot b has no manager URL or credential"):
         of(store=RobotStore(robots=(bare,)))
+    with pytest.raises(UsageError, match="saved robot lab uses mode udp"):
+        of(env={"MENLO_MODE": "udp"}, store=STORE)  # MENLO_MODE overrides the saved mode
     with pytest.raises(UsageError, match="MENLO_MODE=udp"):
-        of(env={"MENLO_MODE": "udp"}, store=STORE)
+        of(env={"MENLO_MODE": "udp", "LIVEKIT_URL": "ws://x", "LIVEKIT_TOKEN": "t"})
 
 
 def test_menlo_limits_replace_the_winners() -> None:
