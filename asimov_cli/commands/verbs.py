@@ -26,6 +26,11 @@ _PACKAGE = "asimov_cli.commands."
 
 VERBS: tuple[Verb, ...] = (
     Verb(
+        "status",
+        _PACKAGE + "status",
+        "Say whether the robot is ready (READY, NOT READY or FAULTED) and why; sends nothing.",
+    ),
+    Verb(
         "alerts",
         _PACKAGE + "alerts",
         "Show the robot's active alerts from the next telemetry frame, and its error_flags.",
@@ -50,6 +55,11 @@ VERBS: tuple[Verb, ...] = (
         "stand",
         _PACKAGE + "stand",
         "Send STAND once; wait until the robot reports STAND and its ~2 s stand ramp is over.",
+    ),
+    Verb(
+        "balance",
+        _PACKAGE + "balance",
+        "Balance in place: from STAND wait until armed, then MOVE at zero velocity.",
     ),
     Verb(
         "walk",

@@ -45,6 +45,7 @@ __all__ = [
 DASHBOARD_FILE_NAME = "dashboard.toml"
 TEMPERATURE_TABLE = "temperature"
 
+
 def dashboard_config_path(env: Mapping[str, str]) -> Path:
     """Where `dashboard.toml` is: the directory `profiles.toml` is looked up in."""
     return config_dir(env) / DASHBOARD_FILE_NAME

@@ -29,7 +29,7 @@ def feed(watch: ArmingWatch, times: list[float], z: float = UPRIGHT, mode: Robot
 
 
 def ticks(start: float, stop: float, step: float = 0.1) -> list[float]:
-    return [round(start + i * step, 6) for i in range(int(round((stop - start) / step)) + 1)]
+    return [round(start + i * step, 6) for i in range(round((stop - start) / step) + 1)]
 
 
 def test_upright_stand_is_armed_once_held_for_half_a_second() -> None:
