@@ -31,6 +31,7 @@ from enum import StrEnum
 
 from asimov_cli.model.active_alerts import active_alerts
 from asimov_cli.model.alerts import describe_error_flags
+from asimov_cli.model.arming import ARM_GRAVITY_Z, ARM_HOLD_S, gravity_z, is_upright
 from asimov_cli.model.joints import JOINT_NAMES
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import STALE_AFTER_S, TelemetryFrame
@@ -165,14 +166,7 @@ def assess(
     if alerts := alert_names(frame):
         add(Problem("alerts", f"the firmware reports {', '.join(alerts)}", False))
     if frame.mode is RobotMode.STAND and armed is False:
-        add(
-            Problem(
-                "not_armed",
-                "STAND has not been held upright (gravity z below -0.87) for 0.5 s yet; "
-                "a velocity sent before then leaves the robot in STAND",
-                False,
-            )
-        )
+        add(_not_armed(frame))
     percent = battery_percent(frame)
     if percent is not None and percent < BATTERY_LOW_PERCENT:
         add(
@@ -194,6 +188,21 @@ _LEVEL_WORDS = {
     TempLevel.HOT: "at or over {t.clear_c:g} °C, the overtemperature clear point",
     TempLevel.TRIP: "at or over the {t.trip_c:g} °C overtemperature trip",
 }
+
+
+def _not_armed(frame: TelemetryFrame) -> Problem:
+    z = gravity_z(frame.message.imu_gravity)
+    if z is not None and not is_upright(z):
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, -z))))
+        why = f"the robot is tilted {tilt:.0f}° (gravity z {z:+.2f})"
+    else:
+        why = f"STAND has not been seen held upright for {ARM_HOLD_S:g} s yet"
+    return Problem(
+        "not_armed",
+        f"{why}; the firmware takes MOVE once STAND is held with gravity z below "
+        f"{ARM_GRAVITY_Z:g} for {ARM_HOLD_S:g} s, and a velocity before then leaves it in STAND",
+        False,
+    )
 
 
 def _hot_joint(frame: TelemetryFrame, thresholds: TempThresholds) -> Problem | None:

@@ -9,7 +9,8 @@ Not a physics engine: each posture is a small, plausible model.
   would lift a lying robot.
 - `hold` (STAND after the ramp, and MOVE/POLICY): joints track PD targets (time
   constant `TRACK_TAU_S`); while walking the policy adds a gait proportional to
-  speed, the body sways a little and yaw integrates the turn rate.
+  speed, the body sways a little and yaw integrates the turn rate. A body
+  given a `lean_rad` holds that lean (a robot propped on a stand).
 - `drive` (MOVE/TRAJECTORY): joints track PD targets with no balance loop. A
   body within `STATIC_TILT_RAD` of vertical stays as it is; one leaning further
   (or lying, when the session began in DAMP) keeps toppling as in `limp`.
@@ -66,13 +67,15 @@ def quat_multiply(a: Sequence[float], b: Sequence[float]) -> tuple[float, float,
 class Body:
     """Joint and IMU state of the robot, advanced by one posture model per step."""
 
-    def __init__(self, lying: bool) -> None:
+    def __init__(self, lying: bool, lean_rad: float = 0.0) -> None:
         pose = LIMP_POSE if lying else STAND_POSE
         self.pos = list(pose)
         self.vel = [0.0] * JOINT_COUNT
         self.current = [0.0] * JOINT_COUNT
+        # How far a held body leans about x, as if propped on a stand (0: upright).
+        self.lean_rad = lean_rad
         # Tilt as a small axis-angle vector about body x and y; yaw separately.
-        self.tilt_x = 0.0
+        self.tilt_x = 0.0 if lying else lean_rad
         self.tilt_y = LYING_TILT_RAD if lying else 0.0
         self.tilt_rate = (0.0, 0.0)
         self.yaw = 0.0
@@ -200,7 +203,7 @@ class Body:
         sway_y = 0.01 * amplitude * math.sin(2 * self.gait_phase)
         self._set_tilt(
             dt,
-            _approach(self.tilt_x, sway_x, dt, SWAY_TAU_S),
+            _approach(self.tilt_x, self.lean_rad + sway_x, dt, SWAY_TAU_S),
             _approach(self.tilt_y, sway_y, dt, SWAY_TAU_S),
         )
         self.current = self._hold_current(targets, speed)

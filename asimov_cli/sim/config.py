@@ -81,6 +81,9 @@ class SimConfig:
         carry 1); another value is for version-skew tests.
     firmware_epoch (sdk): the firmware_epoch_id of the first boot (None: derived
         from the seed; never 0).
+    lean_deg: standing (STAND, MOVE), the body leans this many degrees, as if propped
+        on a stand; from 30° on (projected gravity z at or above -0.87) it is never
+        armed, so a velocity leaves it in STAND (for arming tests).
     restart_after_s: the firmware restarts once, this many real seconds in: a new
         epoch, state and telemetry sequences from 1, the firmware clock from near
         0, DAMP (robot-restarted tests).
@@ -109,6 +112,7 @@ class SimConfig:
     protocol_version: int = 1
     firmware_epoch: int | None = None
     restart_after_s: float | None = None
+    lean_deg: float = 0.0
 
     def __post_init__(self) -> None:
         _within("time_scale", self.time_scale, 1e-3, 1e3)
@@ -117,6 +121,7 @@ class SimConfig:
         _within("velocity_timeout_s", self.velocity_timeout_s, 0.01, 1e6)
         _within("diagnostics_every_s", self.diagnostics_every_s, 0.01, 1e6)
         _within("ambient_c", self.ambient_c, -40.0, 60.0)
+        _within("lean_deg", self.lean_deg, 0.0, 60.0)
         if self.error_every_s is not None:
             _within("error_every_s", self.error_every_s, 0.01, 1e6)
         if self.stop_telemetry_after_s is not None:

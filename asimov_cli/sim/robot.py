@@ -112,7 +112,7 @@ class SimRobot(SdkFirmware):
         self.undecodable = 0
         self.error_flags = 0
         start = self.config.start_mode
-        self.body = Body(lying=start is RobotMode.DAMP)
+        self.body = Body(lying=start is RobotMode.DAMP, lean_rad=math.radians(self.config.lean_deg))
         hot = self.config.hot_joint
         self.thermal = Thermal(
             self.config.ambient_c,
@@ -131,7 +131,7 @@ class SimRobot(SdkFirmware):
         self._corrupt_rng = random.Random(f"{seed}:corrupt")
         self._mode = start
         self._ramp_elapsed: float | None = None
-        self._upright_s = ARM_HOLD_S if self.config.armed else 0.0
+        self._upright_s = ARM_HOLD_S if self.config.armed and self._upright() else 0.0
         self._velocity = Velocity()
         self._last_velocity_link_s = -math.inf
         self._session: TrajectorySession | None = None
