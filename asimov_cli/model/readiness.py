@@ -21,6 +21,8 @@ when both apply (a faulted frame that has since gone stale): a latched fault
 stays until the firmware restarts, so it is still true, and it is the one a
 person must act on first; `ready` (no blocking problem) still says whether
 the state is live. Pure: the caller gives the frame, its age and arming.
+Messages and names keep the robot's text as it came (JSON escapes it
+exactly); a view for a terminal escapes it (asimov_cli.model.text).
 """
 
 from __future__ import annotations
@@ -36,7 +38,6 @@ from asimov_cli.model.joints import JOINT_NAMES
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import STALE_AFTER_S, TelemetryFrame
 from asimov_cli.model.temperature import PLAUSIBLE_MAX_C, PLAUSIBLE_MIN_C, TempLevel, TempThresholds
-from asimov_cli.model.text import escape_control
 from asimov_cli.wire import robot_io
 
 BATTERY_LOW_PERCENT = 20.0
@@ -84,7 +85,7 @@ def fault_names(frame: TelemetryFrame) -> list[str]:
     """Why the firmware latched DAMP: the critical alerts now, then each fault in error_flags."""
     names = [a.name for a in active_alerts(frame.message) if a.critical]
     names += describe_error_flags(frame.message.error_flags).faults
-    return [escape_control(name) for name in dict.fromkeys(names)]
+    return list(dict.fromkeys(names))
 
 
 def is_faulted(frame: TelemetryFrame) -> bool:
@@ -99,9 +100,7 @@ def is_faulted(frame: TelemetryFrame) -> bool:
 
 def alert_names(frame: TelemetryFrame) -> list[str]:
     """The names of the frame's active alerts, critical first, each once."""
-    return [
-        escape_control(name) for name in dict.fromkeys(a.name for a in active_alerts(frame.message))
-    ]
+    return list(dict.fromkeys(a.name for a in active_alerts(frame.message)))
 
 
 def battery_percent(frame: TelemetryFrame) -> float | None:
@@ -126,7 +125,7 @@ def hottest_joint(frame: TelemetryFrame) -> tuple[str, float] | None:
 
 def not_connected(why: str) -> Problem:
     """The blocking problem of a session that could not be made or was lost."""
-    return Problem("not_connected", escape_control(why), True)
+    return Problem("not_connected", why, True)
 
 
 def assess(

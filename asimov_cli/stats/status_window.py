@@ -6,7 +6,7 @@ on the latest frame, and the numbers beside them. Times are the monotonic
 clock (`TelemetryFrame.received_mono`, and the caller's `now`), so a replay
 is judged as it plays.
 
-- `state_rate_hz`: frames per second over the last `rate_window_s`;
+- `state_rate_hz`: frames per second over the last `rate_window_s` (`rate_hz`);
 - arming: asimov_cli.model.arming.ArmingWatch over every frame;
 - `frames_lost`: gaps in the robot's sequence that no late frame filled
   (asimov_cli.model.sequence), since the window started;
@@ -37,7 +37,7 @@ from asimov_cli.model.readiness import (
     verdict_of,
 )
 from asimov_cli.model.sequence import SequenceTracker
-from asimov_cli.model.state import TelemetryFrame
+from asimov_cli.model.state import STALE_AFTER_S, TelemetryFrame
 from asimov_cli.model.temperature import TempThresholds
 
 RATE_WINDOW_S = 1.0
@@ -89,17 +89,19 @@ class StatusWindow:
             self._offsets_us.append(edge_us - frame.received_us)
 
     def rate_hz(self, now: float) -> float:
-        """Frames per second between the first and last frame of the last `rate_window_s`.
+        """Frames per second over the last `rate_window_s`.
 
-        0 with fewer than two frames in it: a robot that went silent drops to 0
-        within one window.
+        While frames keep coming, the rate between the window's first and last
+        frame; once the latest is stale, the window's frames over the time
+        since its first, so a robot that went silent falls toward 0.
         """
         times = self._times
         while times and now - times[0] > self.rate_window_s:
             times.popleft()
-        if len(times) < 2 or times[-1] <= times[0]:
+        if len(times) < 2:
             return 0.0
-        return (len(times) - 1) / (times[-1] - times[0])
+        fresh = now - times[-1] <= STALE_AFTER_S and times[-1] > times[0]
+        return (len(times) - 1) / ((times[-1] if fresh else now) - times[0])
 
     def clock_offset_ms(self) -> float | None:
         """The edge's wall clock minus ours on arrival, median, ms; None when unknown."""
