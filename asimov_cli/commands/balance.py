@@ -105,7 +105,13 @@ async def _balance(
             robot.check_commandable()
             if before.mode is not RobotMode.MOVE and not yes:  # MOVE: a zero only ends a walk
                 await _ask(before.mode, interactive)
-            await balance(robot, outcome, arm_timeout_s=arm_timeout, move_timeout_s=timeout)
+            await balance(
+                robot,
+                outcome,
+                arm_timeout_s=arm_timeout,
+                move_timeout_s=timeout,
+                on_arming=_say_waiting,
+            )
         except BaseException as error:
             if outcome.motion.reason == "not started":
                 from asimov_cli.motion.ending import describe_ending
@@ -134,6 +140,16 @@ async def _ask(mode: RobotMode, interactive: bool) -> None:
         raise UsageError(f"{risk}; pass --yes to confirm (no terminal to ask on); nothing was sent")
     if not await confirm(f"{risk[0].upper()}{risk[1:]}. Balance? [y/N] "):
         raise Cancelled("nothing was sent")
+
+
+def _say_waiting(timeout_s: float) -> None:
+    import sys
+
+    print(
+        f"waiting up to {timeout_s:g} s for the robot to arm (STAND held upright for 0.5 s)...",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 def _print_json(outcome: Balanced, exit_code: int) -> None:

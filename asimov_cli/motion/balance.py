@@ -111,8 +111,13 @@ async def balance(
     arm_timeout_s: float = ARM_TIMEOUT_S,
     move_timeout_s: float = MOVE_TIMEOUT_S,
     on_send: Callable[[Sent], None] | None = None,
+    on_arming: Callable[[float], None] | None = None,
 ) -> None:
-    """Put the robot in MOVE at zero velocity (see the module docstring); fills `outcome`."""
+    """Put the robot in MOVE at zero velocity (see the module docstring); fills `outcome`.
+
+    `on_send` sees each command sent; `on_arming(timeout_s)` is called as the
+    wait for arming begins (from STAND), for a progress line.
+    """
     result = outcome.motion
     result.protocol = str(session.protocol)
     frame = session.latest or await session.wait_for_telemetry(session.lost_after)
@@ -130,11 +135,19 @@ async def balance(
     try:
         if frame.mode is RobotMode.STAND:
             outcome.armed = False
+            if on_arming is not None:
+                on_arming(arm_timeout_s)
             outcome.armed_after_s = await wait_until_armed(session, arm_timeout_s)
         outcome.armed = True
         zero_at = time.monotonic()
         await send_final(session, codec.zero_velocity(), result, log, cause=None)
-        reached = await session.wait_for_mode(RobotMode.MOVE, move_timeout_s)
+        try:
+            reached = await session.wait_for_mode(RobotMode.MOVE, move_timeout_s)
+        except NotReached as error:
+            raise NotReached(
+                f"the zero velocity was sent, but {error}: another controller (the manager's "
+                "cockpit, a gamepad) may hold the robot"
+            ) from None
         if frame.mode is RobotMode.STAND:
             outcome.move_after_s = max(0.0, reached.received_mono - zero_at)
         result.reason = "done"
