@@ -128,34 +128,34 @@ async def _status(
     as_json: bool,
 ) -> int:
     import asyncio
+    import contextlib
     import time
 
     from asimov_cli.commands.connection import open_session
     from asimov_cli.session.errors import LinkError
     from asimov_cli.stats.status_window import StatusWindow
 
-    where = connection_fields(conn)
-    show = _Shower(where, as_json, watch)
+    show = _Output(connection_fields(conn), as_json)
     window = StatusWindow(rate_window_s=sample_s)
-    try:
-        async with open_session(conn) as robot:
-            feeding = asyncio.create_task(_feed(robot, window))
-            try:
-                if not watch:
-                    await asyncio.wait({feeding}, timeout=sample_s)
-                    report = _report(robot, window, feeding, thresholds, conn)
-                    show.once(report)
-                    return report.verdict.exit_code
-                return await show.watch(lambda: _report(robot, window, feeding, thresholds, conn))
-            finally:
-                feeding.cancel()
-                await asyncio.gather(feeding, return_exceptions=True)
-    except LinkError as error:
-        report = window.report(
-            None, now=time.monotonic(), thresholds=thresholds, link_error=str(error)
-        )
-        show.once(report)
-        return report.verdict.exit_code
+    async with contextlib.AsyncExitStack() as stack:
+        try:
+            robot = await stack.enter_async_context(open_session(conn))
+        except LinkError as error:  # no server, no robot, a refused token: one line says why
+            now = time.monotonic()
+            report = window.report(None, now=now, thresholds=thresholds, link_error=str(error))
+            show.once(report)
+            return report.verdict.exit_code
+        feeding = asyncio.create_task(_feed(robot, window))
+        try:
+            if not watch:
+                await asyncio.wait({feeding}, timeout=sample_s)
+                report = _report(robot, window, feeding, thresholds, conn)
+                show.once(report)
+                return report.verdict.exit_code
+            return await show.watch(lambda: _report(robot, window, feeding, thresholds, conn))
+        finally:
+            feeding.cancel()
+            await asyncio.gather(feeding, return_exceptions=True)
 
 
 async def _feed(robot: RobotSession, window: StatusWindow) -> None:
@@ -194,13 +194,12 @@ def _report(
     )
 
 
-class _Shower:
-    """Prints reports: JSON lines, or the Rich view (live, with --watch on a terminal)."""
+class _Output:
+    """Prints reports: JSON lines, or the Rich view (redrawn in place with --watch)."""
 
-    def __init__(self, where: tuple[str | None, str, str | None], as_json: bool, watch: bool):
+    def __init__(self, where: tuple[str | None, str, str | None], as_json: bool) -> None:
         self.where = where
         self.as_json = as_json
-        self.watching = watch
 
     def json_of(self, report: StatusReport) -> dict[str, object]:
         robot, lane, host = self.where
