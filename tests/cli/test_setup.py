@@ -139,7 +139,8 @@ def test_a_failed_check_asks_and_saves_nothing_by_default(
     child.answer("Robot address (IP or hostname): ", "10.0.0.9")
     child.answer("Save anyway? [y/N] ", "")
     assert child.wait() == 4
-    assert "the check failed: bench is saved for UDP alone, which asimov cannot check yet" in child.text()
+    expected = "the check failed: bench is saved for UDP alone, which asimov cannot check yet"
+    assert expected in child.text()
     assert not (home / "robots.toml").exists()
 
 
