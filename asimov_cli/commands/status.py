@@ -88,17 +88,18 @@ def status(
 def connection_fields(options: ConnectionOptions) -> tuple[str | None, str, str | None]:
     """(the saved robot's name, the lane, the host) for `robot`, `mode` and `host`.
 
-    The lane is "sim", "replay" or "livekit"; the host is the server's from
-    `--url` (host[:port], never credentials), None when there is none. No
-    robot is saved by name yet: the name is None.
+    The lane is "sim", "replay" or "livekit"; the host is the manager's when
+    signed in through one, else the server's from `--url` (host[:port], never
+    credentials), None when there is none. The name is the saved robot's.
     """
     if options.sim:
         return None, "sim", None
     if options.replay:
         return None, "replay", None
     host = None
-    if options.url:
-        parts = urllib.parse.urlsplit(options.url)
+    address = options.manager or options.url
+    if address:
+        parts = urllib.parse.urlsplit(address)
         host = parts.hostname or None
         if host is not None and ":" in host:
             host = f"[{host}]"  # an IPv6 address, as a URL writes it
@@ -108,7 +109,7 @@ def connection_fields(options: ConnectionOptions) -> tuple[str | None, str, str 
             port = None
         if host is not None and port is not None:
             host = f"{host}:{port}"
-    return None, "livekit", host
+    return options.saved_robot, "livekit", host
 
 
 def _thresholds() -> TempThresholds:

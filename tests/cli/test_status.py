@@ -245,3 +245,13 @@ def test_connection_fields_of_a_replay() -> None:
     from asimov_cli.config import ConnectionOptions
 
     assert connection_fields(ConnectionOptions(replay="r.mcap")) == (None, "replay", None)
+
+
+def test_connection_fields_of_a_saved_robot_name_it_and_its_manager() -> None:
+    from asimov_cli.commands.status import connection_fields
+    from asimov_cli.config import ConnectionOptions
+
+    options = ConnectionOptions(
+        manager="http://192.168.22.32:8080", credential="c", label="l", saved_robot="lab"
+    )
+    assert connection_fields(options) == ("lab", "livekit", "192.168.22.32:8080")

@@ -13,8 +13,11 @@ from __future__ import annotations
 import contextlib
 import json
 import subprocess
+import threading
 import time
+import warnings
 from pathlib import Path
+from typing import IO
 
 import harness
 import pytest
@@ -198,6 +201,7 @@ def test_a_lost_link_joins_again_with_a_fresh_token(
     with managed_robot(env, tmp_path, "--token-ttl", "2") as sim:
         tail = subprocess.Popen(
             asimov(
+                "-v",
                 "--manager",
                 MANAGER,
                 "--credential",
@@ -217,23 +221,67 @@ def test_a_lost_link_joins_again_with_a_fresh_token(
             stderr=subprocess.PIPE,
             text=True,
         )
+        lines = Lines(tail)
         try:
-            assert tail.stdout is not None
-            json.loads(tail.stdout.readline())
+            lines.wait_for(1)
             identity = _identity_of(sim, label)
             time.sleep(3.0)  # the first token has expired: only a fresh one can join
+            before = lines.sequences()
             _remove_participant(livekit, room_name, identity)
             deadline = time.monotonic() + BOUND_S
             while len([m for m in mints(sim) if identity in m]) < 2:
                 assert time.monotonic() < deadline, "".join(sim.stderr)
-                assert tail.poll() is None, tail.communicate()[1]
+                assert tail.poll() is None
                 time.sleep(0.1)
-            after = [json.loads(tail.stdout.readline()) for _ in range(10)]
-            assert len(after) == 10 and tail.poll() is None
+            # Frames the robot sent after the kick reach this session again.
+            lines.wait_for(len(before) + 20)
+            assert max(lines.sequences()) > max(before) + 20 and tail.poll() is None
         finally:
             tail.terminate()
-            _, err = tail.communicate(timeout=BOUND_S)
-        assert "joining again with a fresh token" in err or tail.returncode is not None
+            tail.wait(timeout=BOUND_S)
+            lines.join()
+        # Told once it is back: the same identity, so the same session in the room.
+        assert f"joined room {room_name} again as {identity}" in lines.stderr(), lines.stderr()
+
+
+class Lines:
+    """A running command's stdout lines and stderr, read as they come (by threads)."""
+
+    def __init__(self, process: subprocess.Popen[str]) -> None:
+        self._process = process
+        self._out: list[str] = []
+        self._err: list[str] = []
+        self._threads = [
+            threading.Thread(target=self._read, args=(process.stdout, self._out), daemon=True),
+            threading.Thread(target=self._read, args=(process.stderr, self._err), daemon=True),
+        ]
+        for thread in self._threads:
+            thread.start()
+
+    @staticmethod
+    def _read(stream: IO[str] | None, into: list[str]) -> None:
+        assert stream is not None
+        for line in stream:
+            into.append(line)
+
+    def wait_for(self, count: int) -> None:
+        deadline = time.monotonic() + BOUND_S
+        while len(self._out) < count:
+            assert time.monotonic() < deadline, self.stderr()
+            time.sleep(0.05)
+
+    def sequences(self) -> list[int]:
+        return [int(json.loads(line)["sequence"]) for line in list(self._out)]
+
+    def stderr(self) -> str:
+        return "".join(self._err)
+
+    def join(self) -> None:
+        for thread in self._threads:
+            thread.join(timeout=BOUND_S)
+        for stream in (self._process.stdout, self._process.stderr):
+            if stream is not None:
+                stream.close()
 
 
 def _identity_of(sim: Robot, label: str) -> str:
@@ -259,4 +307,6 @@ def _remove_participant(livekit: harness.LiveKitServer, room: str, identity: str
                 api.RoomParticipantIdentity(room=room, identity=identity)
             )
 
-    asyncio.run(kick())
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="The HMAC key is")  # --dev's 6-byte secret
+        asyncio.run(kick())
