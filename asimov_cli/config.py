@@ -128,6 +128,7 @@ class ConnectionOptions:
     credential: str | None = field(default=None, repr=False)
     label: str | None = None
     saved_robot: str | None = None
+    saved_by_name: bool = False  # --robot or MENLO_ROBOT, not the store's default
     limits: tuple[float, float, float] | None = None
     source: str = ""
     sends_commands: bool = False

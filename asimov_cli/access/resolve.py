@@ -208,7 +208,7 @@ def _saved(
         )
     where = f"saved robot {robot.name}" + (f" ({source})" if source != "saved robots" else "")
     options = _through_manager(flags, env, robot.manager_url, robot.credential, where, saved=robot)
-    return dataclasses.replace(options, warnings=store.warnings)
+    return dataclasses.replace(options, warnings=store.warnings, saved_by_name=name is not None)
 
 
 def _implied_mode(robot: SavedRobot) -> str:

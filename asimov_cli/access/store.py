@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import re
 import stat
 import tempfile
 from collections.abc import Mapping
@@ -63,7 +62,6 @@ from asimov_cli.session.errors import AsimovError, UsageError
 
 ENV_HOME = "MENLO_HOME"
 STORE_FILE = "robots.toml"
-_NOT_NAME = re.compile(r"[^A-Za-z0-9._-]+")
 _HEADER = "# Saved robots, shared by asimov and menlo. It holds credentials: keep it mode 0600."
 
 
@@ -292,58 +290,6 @@ def set_default(store: RobotStore, name: str) -> RobotStore:
     return replace(store, default=name)
 
 
-def entry_for_answer(store: RobotStore, asked: str | None, manager_url: str, room: str) -> str:
-    """The name of the entry to save a manager's answer under (it may not exist yet).
-
-    `asked` is the name the user gave, if any: their choice is final. Otherwise
-    a manager answering a room saved under another manager never takes that entry
-    over (a misconfigured or hostile manager could redirect the robot's saved
-    URL and credential): that, or a name taken by another manager, is a
-    UsageError asking for a name. Otherwise the entry with this room and manager,
-    else the one entry with this manager, else a new name from the room.
-    """
-    if asked is not None:
-        return check_name(asked)
-    holders = [robot for robot in store.robots if robot.room == room]
-    for robot in holders:
-        if _same_manager(robot.manager_url, manager_url):
-            return robot.name
-    if holders:
-        other = holders[0]
-        raise UsageError(
-            f"the manager at {manager_url} answered room {room!r}, which is saved as robot "
-            f"{other.name!r} for {_manager_of(other)}; it was not changed: name the robot "
-            "to update it, or give this one a new name"
-        )
-    same = [robot for robot in store.robots if _same_manager(robot.manager_url, manager_url)]
-    if len(same) == 1:
-        return same[0].name
-    if same:
-        names = ", ".join(robot.name for robot in same)
-        raise UsageError(
-            f"saved robots {names} all use the manager at {manager_url} and none has room "
-            f"{room!r}: name the one to update"
-        )
-    name = name_from_room(room, manager_url)
-    taken = store.get(name)
-    if taken is not None:
-        raise UsageError(
-            f"a robot named {name!r} is already saved for {_manager_of(taken)}; it was not "
-            f"changed: give the robot at {manager_url} a name of its own"
-        )
-    return name
-
-
-def name_from_room(room: str, manager_url: str) -> str:
-    """A robot name for a room nobody named: its serial (`robot-menlo-0001` -> `menlo-0001`),
-    else the manager's host, cut to what a name may hold."""
-    for source in (room.removeprefix("robot-"), _host(manager_url)):
-        name = _NOT_NAME.sub("-", source).strip("-.")[:64]
-        if name:
-            return name
-    return "robot"
-
-
 def _known(store: RobotStore, name: str) -> None:
     if store.get(name) is None:
         raise UsageError(f"no saved robot named {name!r}; {_saved(store)}")
@@ -353,24 +299,6 @@ def _saved(store: RobotStore) -> str:
     if not store.robots:
         return "none are saved: add one with `asimov robots add NAME` or `asimov setup`"
     return "saved: " + ", ".join(store.names())
-
-
-def _same_manager(saved: str | None, answered: str) -> bool:
-    if saved is None:
-        return False
-    try:
-        return normalize_manager_url(saved).lower() == normalize_manager_url(answered).lower()
-    except UsageError:
-        return saved == answered
-
-
-def _manager_of(robot: SavedRobot) -> str:
-    return f"the manager at {robot.manager_url}" if robot.manager_url else "no manager"
-
-
-def _host(url: str) -> str:
-    rest = url.partition("://")[2] or url
-    return rest.split("/", 1)[0].rpartition("@")[2].split(":", 1)[0]
 
 
 __all__ = [
@@ -391,9 +319,7 @@ __all__ = [
     "check_store_permissions",
     "check_text",
     "dump_store",
-    "entry_for_answer",
     "load_store",
-    "name_from_room",
     "normalize_manager_url",
     "parse_limits",
     "parse_store",

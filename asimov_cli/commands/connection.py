@@ -134,6 +134,8 @@ async def _through_manager(options: ConnectionOptions) -> Transport:
             f"the credential for {options.target} has the observe role: it watches only, and "
             "this command drives; nothing was sent (a control credential can)"
         )
+    if options.saved_robot:
+        _remember_room(options, grant.room)
 
     async def fresh_token() -> tuple[str, str]:
         again = await source()
@@ -150,6 +152,26 @@ async def _through_manager(options: ConnectionOptions) -> Transport:
         token_source=fresh_token,
         watch_only=grant.role is Role.OBSERVE,
     )
+
+
+def _remember_room(options: ConnectionOptions, room: str) -> None:
+    """Keep the room the manager answered as the saved robot's last (a warning if not)."""
+    import os
+
+    from asimov_cli.access.rooms import remember_room
+    from asimov_cli.access.store import store_path
+    from asimov_cli.commands.output import warn
+
+    assert options.saved_robot and options.manager
+    warning = remember_room(
+        store_path(os.environ),
+        options.saved_robot,
+        named=options.saved_by_name,
+        manager_url=options.manager,
+        room=room,
+    )
+    if warning:
+        warn(warning)
 
 
 async def find_room(options: ConnectionOptions) -> str:

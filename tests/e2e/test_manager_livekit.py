@@ -70,7 +70,9 @@ def mints(sim: Robot) -> list[str]:
     return [line for line in sim.stderr if line.startswith("manager: minted")]
 
 
-def test_an_owner_signs_in_through_the_manager(env: dict[str, str], tmp_path: Path) -> None:
+def test_an_owner_signs_in_through_the_manager(
+    env: dict[str, str], room_name: str, tmp_path: Path
+) -> None:
     owner = owner_env(env, tmp_path)
     with managed_robot(env, tmp_path) as sim:
         # By flags, at the most verbose: neither the credential nor a token is printed.
@@ -119,6 +121,37 @@ def test_an_owner_signs_in_through_the_manager(env: dict[str, str], tmp_path: Pa
         assert any(line["mode_after"] == "STAND" for line in received(tmp_path))
         named = run(owner, "--robot", "lab", "tail", "telemetry", "--once", "--json")
         assert named.returncode == 0, named.stderr
+        listed = run(owner, "robots", "--json")  # the room the manager answered is kept
+        assert json.loads(listed.stdout)[0]["room"] == room_name, listed.stdout
+
+        # Saving checks the robot live: a token, the room, a first state.
+        checked = run(
+            owner,
+            "robots",
+            "add",
+            "lab2",
+            "--mode",
+            "livekit",
+            "--manager",
+            MANAGER,
+            "--credential",
+            CONTROL,
+        )
+        assert checked.returncode == 0 and "first state" in checked.stderr, checked.stderr
+        failed = run(
+            owner,
+            "robots",
+            "add",
+            "lab3",
+            "--mode",
+            "livekit",
+            "--manager",
+            MANAGER,
+            "--credential",
+            "wrong-one",
+        )
+        assert failed.returncode == 1 and "nothing was saved" in failed.stderr, failed.stderr
+        assert "lab3" not in store.read_text() and "wrong-one" not in failed.stderr
 
         # A refused credential and a dead manager: one line each, naming the manager.
         refused = run(
@@ -310,3 +343,21 @@ def _remove_participant(livekit: harness.LiveKitServer, room: str, identity: str
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="The HMAC key is")  # --dev's 6-byte secret
         asyncio.run(kick())
+
+
+def test_an_observe_credential_gets_a_view_only_dashboard(
+    env: dict[str, str], tmp_path: Path
+) -> None:
+    from test_dashboard_livekit import Dashboard
+
+    owner = owner_env(env, tmp_path)
+    with (
+        managed_robot(env, tmp_path),
+        Dashboard(owner, "--manager", MANAGER, "--credential", OBSERVE) as dashboard,
+    ):
+        dashboard.wait_for(" VIEW ONLY ")
+        dashboard.wait_for(" FRESH ")
+        dashboard.hold(b"w", 0.8)
+        dashboard.press(b" ")
+        time.sleep(0.7)
+        assert received(tmp_path) == [], dashboard.tail()

@@ -19,13 +19,13 @@ from pathlib import Path
 import pytest
 
 from asimov_cli.access import store as store_module
+from asimov_cli.access.rooms import entry_for_answer
 from asimov_cli.access.store import (
     RobotLimits,
     RobotStore,
     SavedRobot,
     StoreWriteError,
     dump_store,
-    entry_for_answer,
     load_store,
     normalize_manager_url,
     parse_limits,
