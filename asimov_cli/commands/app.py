@@ -59,8 +59,8 @@ app = typer.Typer(
     name="asimov",
     cls=_OneLineErrors,
     help="Teleop and inspect the Asimov humanoid robot over LiveKit, or a built-in simulator.\n\n"
-    "Where the robot comes from, first match wins (nothing is merged across rows):\n\n"
-    + precedence_text().replace("\n", "\n\n")
+    "\b\nWhere the robot comes from, first match wins (nothing is merged across rows):\n"
+    + precedence_text()
     + "\n\nMachine output (--json) goes to stdout, everything else to stderr.",
     epilog="Exit codes: 0 done, 1 error, 2 usage, 3 not reached, 4 cancelled or stopped by "
     "`asimov stop`, 5 critical alert active (alerts), 129/130/143/148 ended by "

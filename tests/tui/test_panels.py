@@ -326,6 +326,47 @@ async def test_a_panel_skips_work_and_holds_numbers_back_but_not_urgent_state() 
         assert "imu_quat: 2 values" in str(panel.content)  # a broken reading: at once
 
 
+async def test_numbers_are_looked_at_once_a_slot_so_panels_draw_together() -> None:
+    board = Board()
+    board.add_telemetry(frame(1, 0.0))
+    panel = ImuPanel()
+    async with PanelApp(panel).run_test() as pilot:
+        panel.show(board, 0.1)
+        await pilot.pause()
+        first = panel.content
+        panel.show(board, 0.55)  # the slot's first repaint: nothing new to draw
+        board.add_telemetry(frame(2, 0.6, imu_gyro=[0.5, 0.0, 0.0]))
+        panel.show(board, 0.65)
+        panel.show(board, 0.95)
+        assert panel.content is first  # changed within the slot: waits for the next
+        panel.show(board, 1.02)
+        assert "+0.500" in str(panel.content)
+
+
+async def test_a_diagnostics_snapshot_waits_for_its_slot_but_a_change_of_state_does_not() -> None:
+    def snapshot(onnx_ms: float, *, camera: bool = True) -> EventFrame:
+        diagnostics = pb.EdgeDiagnostics(onnx_avg_ms=onnx_ms, camera_active=camera)
+        return EventFrame(pb.EdgeEvent(diagnostics=diagnostics), WALL_US)
+
+    board = Board()
+    board.add_telemetry(frame(1, 0.0))
+    panel = DiagnosticsPanel()
+    async with PanelApp(panel).run_test() as pilot:
+        board.add_event(snapshot(1.0), 0.0)
+        panel.show(board, 0.1)
+        await pilot.pause()
+        board.add_event(snapshot(7.5), 0.4)
+        panel.show(board, 0.4)
+        assert "7.50" not in str(panel.content)  # new numbers: at the next slot
+        board.add_event(snapshot(7.5, camera=False), 0.5)
+        panel.show(board, 0.5)
+        assert "camera✗" in str(panel.content)  # a flag that changed: at once
+        error = pb.EdgeError(subsystem=pb.SUBSYSTEM_CAMERA, code="CAMERA_LOST", message="gone")
+        board.add_event(EventFrame(pb.EdgeEvent(error=error), WALL_US), 0.6)
+        panel.show(board, 0.6)
+        assert "CAMERA_LOST" in str(panel.content)  # a new error: at once
+
+
 # ------------------------------------------------------------------- layout
 async def test_every_joint_is_visible_at_120x40_and_at_100x30() -> None:
     board = Board()

@@ -52,6 +52,28 @@ def _buses(buses: Sequence[pb.CanBusHealth | io.CanMetrics], out: Text) -> None:
         out.append(f"\n{'':<{_LABEL_WIDTH}}… {len(buses) - MAX_BUSES_SHOWN} more buses")
 
 
+def _buses_state(buses: Sequence[pb.CanBusHealth | io.CanMetrics]) -> Hashable:
+    """Which buses show errors or bus-offs (drawn in colour), not how many."""
+    return tuple((bus.errors > 0, bus.bus_offs > 0) for bus in buses[:MAX_BUSES_SHOWN]), len(buses)
+
+
+def _diagnostics_state(diag: pb.EdgeDiagnostics) -> Hashable:
+    flags = (diag.provisioned, diag.cloud_connected, diag.ble_connected)
+    return (
+        *flags,
+        diag.camera_active,
+        diag.mic_active,
+        diag.controller,
+        _buses_state(diag.can_health),
+    )
+
+
+def _sdk_state(state: io.RobotState) -> Hashable:
+    battery = robot_io.battery_of(state)
+    protection = None if battery is None else battery.protection_flags
+    return (state.protocol_version, protection, _buses_state(state.can_health))
+
+
 class DiagnosticsPanel(BoardPanel):
     """ONNX avg/max/count, CAN sent/received/errors/bus-offs, edge flags, controller, last error."""
 
@@ -61,15 +83,22 @@ class DiagnosticsPanel(BoardPanel):
     REFRESH_S = 1.0
 
     def _urgent_key(self, board: Board, now_mono: float) -> Hashable:
-        return board.events
+        """A new error, a flag or controller that changed, a bus that went bad: at once."""
+        note, error, latest = board.diagnostics, board.last_error, board.latest
+        return (
+            None if note is None else _diagnostics_state(note.diagnostics),
+            None if error is None else (error.subsystem, error.code, error.message, error.at_mono),
+            None if latest is None or latest.state is None else _sdk_state(latest.state),
+        )
 
     def _view_key(self, board: Board, now_mono: float) -> Hashable:
+        """The numbers of a new snapshot, and the ages: drawn once a REFRESH_S slot."""
         note, error = board.diagnostics, board.last_error
         latest = board.latest
         # The SDK protocol's diagnostics come in every RobotState: redrawn once a second.
         state = None if latest is None or latest.state is None else latest.state.sequence
         return (
-            None if note is None else _ago(now_mono - note.at_mono),
+            None if note is None else (note.sequence, _ago(now_mono - note.at_mono)),
             None if error is None else _ago(now_mono - error.at_mono),
             state,
         )

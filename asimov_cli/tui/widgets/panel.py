@@ -188,8 +188,13 @@ class BoardPanel(Static):
     two keys: `_urgent_key`, the state an operator must see at once (a link
     gone stale, a motor over a threshold, a new alert), and `_view_key`,
     everything else it shows (numbers, ages). The panel is rebuilt when the
-    urgent key changes, or when the view key changes and the last rebuild is
-    at least REFRESH_S old; otherwise `show` costs next to nothing.
+    urgent key changes, or when the view key changes and the monotonic clock
+    is in another REFRESH_S slot than at the last rebuild; otherwise `show`
+    costs next to nothing. Numbers are looked at on the first repaint of each
+    slot only, and the slots are the same for every panel (0.5 s ones begin
+    with each 1 s one), so the panels whose numbers changed draw in one screen
+    update rather than each in its own; a number is at most one slot (and a
+    repaint) old.
 
     A rebuilt panel redraws only the lines that changed (`PanelLines`), and
     lays the screen out again only when its height can have changed: Textual
@@ -216,7 +221,7 @@ class BoardPanel(Static):
         self.border_title = self.TITLE
         self._urgent_shown: Hashable = object()
         self._shown_key: Hashable = object()
-        self._built_at: float | None = None
+        self._slot_seen: float | None = None
         self._height: tuple[int, int] | None = None  # (width, rows) when last drawn whole
         self._health_shown: LinkHealth | None = None
 
@@ -229,15 +234,21 @@ class BoardPanel(Static):
                 self.set_class(health is LinkHealth.STALE, "-stale")
                 self.set_class(health is LinkHealth.LOST, "-lost")
         urgent = self._urgent_key(board, now_mono)
-        built_at = self._built_at
-        due = built_at is None or now_mono - built_at >= self.REFRESH_S
+        # Numbers are looked at on the first repaint of each slot only: a change
+        # later in the slot waits for the next one, with every other panel's.
+        slot = self._slot(now_mono)
+        due, self._slot_seen = slot != self._slot_seen, slot
         if not due and urgent == self._urgent_shown:
             return
         key = (urgent, self._view_key(board, now_mono))
         if key == self._shown_key:
             return
-        self._urgent_shown, self._shown_key, self._built_at = urgent, key, now_mono
+        self._urgent_shown, self._shown_key = urgent, key
         self._draw(*self._build_lines(board, now_mono))
+
+    def _slot(self, now_mono: float) -> float:
+        """The REFRESH_S slot `now_mono` is in (every instant its own, without REFRESH_S)."""
+        return now_mono // self.REFRESH_S if self.REFRESH_S > 0 else now_mono
 
     def _draw(self, text: Text, split: list[Text] | None = None) -> None:
         """Show `text` (`split` in lines, if known): only the changed lines if the rows stay."""
