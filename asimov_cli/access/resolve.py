@@ -193,7 +193,13 @@ def _saved(
 ) -> ConnectionOptions:
     from asimov_cli.access.store import select_robot
 
-    robot = select_robot(store, name)
+    try:
+        robot = select_robot(store, name)
+    except UsageError as error:
+        if source != "--robot":
+            raise
+        # `--robot` named the robot's participant identity before saved robots.
+        raise UsageError(f"{error} (a participant identity is --identity now)") from None
     mode = env.get(ENV_MODE) or robot.mode or _implied_mode(robot)
     if mode != "livekit":
         raise UsageError(

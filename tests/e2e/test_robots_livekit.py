@@ -34,10 +34,10 @@ def test_robots_lists_a_cloud_and_an_sdk_robot(env: dict[str, str], room_name: s
         listed = run(env, "robots", "live", "--json")
         human = run(env, "robots", "live")
         one_room = run(env, "robots", "live", "--room", sdk_room, "--json")
-        # `--robot` alone: the room is looked up through the same server API.
+        # `--identity` alone: the room is looked up through the same server API.
         roomless = {k: v for k, v in env.items() if k != "ASIMOV_ROOM"}
-        found = run(roomless, "--robot", "sdk-bot", "tail", "telemetry", "--once", "--json")
-        missing = run(roomless, "--robot", "nobody", "tail", "telemetry", "--once")
+        found = run(roomless, "--identity", "sdk-bot", "tail", "telemetry", "--once", "--json")
+        missing = run(roomless, "--identity", "nobody", "tail", "telemetry", "--once")
     assert found.returncode == 0, found.stderr
     (frame,) = [json.loads(line) for line in found.stdout.splitlines()]
     assert frame["protocol"] == "sdk" and "base_quat" in frame

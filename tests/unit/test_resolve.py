@@ -178,3 +178,8 @@ def test_the_old_identity_variable_is_named() -> None:
     options = of(env={"ASIMOV_ROBOT": "r1", "LIVEKIT_URL": "ws://x", "LIVEKIT_TOKEN": "t"})
     assert options.identity is None
     assert any("ASIMOV_ROBOT is now ASIMOV_IDENTITY" in w for w in options.warnings)
+
+
+def test_an_unknown_robot_name_hints_at_the_identity_option_it_used_to_be() -> None:
+    with pytest.raises(UsageError, match=r"\(a participant identity is --identity now\)$"):
+        of(ConnectionFlags(robot="sdk-bot"), store=RobotStore())
