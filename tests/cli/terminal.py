@@ -138,3 +138,37 @@ class Terminal:
             for c in self.received()
             if c.WhichOneof("command") == "velocity"
         ]
+
+
+def answered_on_a_terminal(args: Sequence[str], answer: bytes) -> tuple[int, str, str]:
+    """`asimov ARGS` with a pty as stdin, its [y/N] question answered; (code, out, err).
+
+    Only stdin is the terminal: the question and the command's lines stay on
+    stdout and stderr pipes, so the test reads them exactly.
+    """
+    import select
+
+    leader, follower = pty.openpty()
+    child = subprocess.Popen(
+        [sys.executable, "-m", "asimov_cli", *args],
+        stdin=follower,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    os.close(follower)
+    try:
+        assert child.stderr is not None
+        asked = b""
+        while b"[y/N]" not in asked:
+            ready, _, _ = select.select([child.stderr], [], [], 30)
+            assert ready, f"no question within 30 s: {asked!r}"
+            chunk = os.read(child.stderr.fileno(), 4096)
+            assert chunk, f"stderr closed before the question: {asked!r}"
+            asked += chunk
+        os.write(leader, answer)
+        out, err = child.communicate(timeout=30)
+    finally:
+        if child.poll() is None:
+            child.kill()
+        os.close(leader)
+    return child.returncode, out.decode(), (asked + err).decode()

@@ -3,16 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
-import pty
-import select
 import signal
-import subprocess
-import sys
 from pathlib import Path
 
 from cli_helpers import FAST, Run
-from terminal import Terminal
+from terminal import Terminal, answered_on_a_terminal
 
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.sim import SimRobot
@@ -151,30 +146,7 @@ def test_a_recording_takes_no_balance(run: Run, tmp_path: Path) -> None:
 
 def _balance_on_a_terminal(answer: bytes) -> tuple[int, str, str]:
     """`asimov --sim balance` with a pty as stdin, the question answered; (code, out, err)."""
-    leader, follower = pty.openpty()
-    child = subprocess.Popen(
-        [sys.executable, "-m", "asimov_cli", *FAST, "balance"],
-        stdin=follower,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-    os.close(follower)
-    try:
-        assert child.stderr is not None
-        asked = b""
-        while b"[y/N]" not in asked:
-            ready, _, _ = select.select([child.stderr], [], [], 30)
-            assert ready, f"no question within 30 s: {asked!r}"
-            chunk = os.read(child.stderr.fileno(), 4096)
-            assert chunk, f"stderr closed before the question: {asked!r}"
-            asked += chunk
-        os.write(leader, answer)
-        out, err = child.communicate(timeout=30)
-    finally:
-        if child.poll() is None:
-            child.kill()
-        os.close(leader)
-    return child.returncode, out.decode(), (asked + err).decode()
+    return answered_on_a_terminal([*FAST, "balance"], answer)
 
 
 def test_on_a_terminal_it_asks_and_yes_balances() -> None:

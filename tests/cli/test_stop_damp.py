@@ -3,13 +3,9 @@
 from __future__ import annotations
 
 import json
-import os
-import pty
-import select
-import subprocess
-import sys
 
 from cli_helpers import FAST, Run
+from terminal import answered_on_a_terminal
 
 from asimov_cli.sim import SimRobot
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -67,31 +63,8 @@ def test_damp_of_a_robot_already_limp_needs_no_confirmation(
 
 
 def _damp_on_a_terminal(answer: bytes) -> tuple[int, str, str]:
-    """Run `asimov --sim damp` with a pty as stdin, answer the question; (code, out, err)."""
-    leader, follower = pty.openpty()
-    child = subprocess.Popen(
-        [sys.executable, "-m", "asimov_cli", *FAST, "damp"],
-        stdin=follower,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-    os.close(follower)
-    try:
-        assert child.stderr is not None
-        asked = b""
-        while b"[y/N]" not in asked:
-            ready, _, _ = select.select([child.stderr], [], [], 30)
-            assert ready, f"no question within 30 s: {asked!r}"
-            chunk = os.read(child.stderr.fileno(), 4096)
-            assert chunk, f"stderr closed before the question: {asked!r}"
-            asked += chunk
-        os.write(leader, answer)
-        out, err = child.communicate(timeout=30)
-    finally:
-        if child.poll() is None:
-            child.kill()
-        os.close(leader)
-    return child.returncode, out.decode(), (asked + err).decode()
+    """`asimov --sim damp` with a pty as stdin, the question answered; (code, out, err)."""
+    return answered_on_a_terminal([*FAST, "damp"], answer)
 
 
 def test_damp_on_a_terminal_asks_and_yes_sends_it() -> None:
