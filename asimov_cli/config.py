@@ -260,9 +260,9 @@ def _resolve_sim(flags: ConnectionFlags) -> ConnectionOptions:
         )
     return ConnectionOptions(
         sim=True,
-        connect_timeout=_or(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
-        discovery_timeout=_or(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
-        rejoin_timeout=_or(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
+        connect_timeout=or_default(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
+        discovery_timeout=or_default(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
+        rejoin_timeout=or_default(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
         sim_settings=flags.sim_settings,
         protocol=parse_protocol(flags.protocol),  # the simulator takes no environment or profile
     )
@@ -390,5 +390,6 @@ def _text(value: str | float | None) -> str | None:
     return None if value is None else str(value)
 
 
-def _or(value: float | None, default: float) -> float:
+def or_default(value: float | None, default: float) -> float:
+    """`value` as a float, or `default` when it is None."""
     return default if value is None else float(value)

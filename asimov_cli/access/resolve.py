@@ -22,6 +22,7 @@ from asimov_cli.config import (
     DEFAULT_CONNECT_TIMEOUT_S,
     DEFAULT_DISCOVERY_TIMEOUT_S,
     DEFAULT_REJOIN_TIMEOUT_S,
+    ENV_IDENTITY,
     ENV_PROFILE,
     ENV_PROTOCOL,
     ENV_TOKEN,
@@ -29,6 +30,7 @@ from asimov_cli.config import (
     ConnectionFlags,
     ConnectionOptions,
     check_recording_flags,
+    or_default,
     parse_protocol,
     resolve_connection,
 )
@@ -62,7 +64,7 @@ def resolve(
     asimov_cli.config refuses.
     """
     warnings: list[str] = []
-    if env.get(ENV_OLD_ROBOT) and not env.get("ASIMOV_IDENTITY"):
+    if env.get(ENV_OLD_ROBOT) and not env.get(ENV_IDENTITY):
         warnings.append(f"{ENV_OLD_ROBOT} is now ASIMOV_IDENTITY (--identity); it was ignored")
     options = _resolve(flags, env, profile_file, load_store)
     if flags.label is not None and not options.manager:
@@ -86,15 +88,8 @@ def _resolve(
     if flags.credential is not None and flags.manager is None:
         raise UsageError("--credential goes with --manager URL (a saved robot keeps its own)")
     livekit_flags = [f"--{k.replace('_', '-')}" for k in _LIVEKIT_FLAGS if getattr(flags, k)]
-    rows = [
-        name
-        for name, given in (
-            ("--manager", flags.manager is not None),
-            ("--robot", flags.robot is not None),
-            (livekit_flags[0] if livekit_flags else "", bool(livekit_flags)),
-        )
-        if given
-    ]
+    named = (("--manager", flags.manager), ("--robot", flags.robot))
+    rows = [name for name, value in named if value is not None] + livekit_flags[:1]
     if len(rows) > 1:
         raise UsageError(f"{rows[0]} and {rows[1]} name two ways to the robot: give one")
     if flags.manager is not None:
@@ -170,14 +165,14 @@ def _through_manager(
         manager=manager_base_url(manager),
         credential=check_credential(credential),
         label=label,
-        identity=flags.identity or env.get("ASIMOV_IDENTITY") or None,
+        identity=flags.identity or env.get(ENV_IDENTITY) or None,
         saved_robot=saved.name if saved is not None else None,
         room=saved.room if saved is not None else None,
         limits=limits,
         source=source,
-        connect_timeout=_seconds(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
-        discovery_timeout=_seconds(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
-        rejoin_timeout=_seconds(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
+        connect_timeout=or_default(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
+        discovery_timeout=or_default(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
+        rejoin_timeout=or_default(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
         record=flags.record,
         protocol=parse_protocol(flags.protocol or env.get(ENV_PROTOCOL)),
         allow_version_skew=flags.allow_version_skew,
@@ -218,17 +213,24 @@ def _saved(
 
 
 def _implied_mode(robot: SavedRobot) -> str:
-    """The mode an entry without one implies, as the maker's SDK reads it."""
+    """The mode an entry without one implies, as the maker's SDK connects it.
+
+    Not `SavedRobot.effective_mode`, which is None when several modes fit (the
+    maker's CLI then asks): connecting, the SDK takes an address and a manager
+    together as hybrid.
+    """
     if robot.udp_host and robot.manager_url:
         return "hybrid"
     return "udp" if robot.udp_host else "livekit"
 
 
 def _with_env_overrides(options: ConnectionOptions, env: Mapping[str, str]) -> ConnectionOptions:
+    from asimov_cli.access.saved_robot import MODES
+
     mode = env.get(ENV_MODE)
     if mode and not (options.sim or options.replay):
-        if mode not in ("udp", "hybrid", "livekit"):
-            raise UsageError(f"{ENV_MODE} must be udp, hybrid or livekit, got {mode!r}")
+        if mode not in MODES:
+            raise UsageError(f"{ENV_MODE} must be one of {', '.join(MODES)}, got {mode!r}")
         if mode != "livekit" and not options.saved_robot:
             raise UsageError(
                 f"{ENV_MODE}={mode}: asimov cannot drive over UDP yet; unset it or set livekit"
@@ -240,7 +242,3 @@ def _with_env_overrides(options: ConnectionOptions, env: Mapping[str, str]) -> C
         limits = parse_limits(text, ENV_LIMITS)
         options = dataclasses.replace(options, limits=(limits.vx, limits.vy, limits.vyaw))
     return options
-
-
-def _seconds(value: float | None, default: float) -> float:
-    return default if value is None else float(value)

@@ -90,7 +90,6 @@ class LiveKitTransport(Transport):
         self.url = url
         self.token_source = token_source
         self._watch_only = watch_only
-        self.rejoins = 0  # how many times this client joined again after losing the room
         self._rejoin_task: asyncio.Task[None] | None = None
         self.wanted_protocol = protocol  # None: whichever the robot's track says
         self.robot_identity = robot_identity
@@ -421,7 +420,6 @@ class LiveKitTransport(Transport):
             await leave_room(room)
             return
         self._room, self.url = room, url
-        self.rejoins += 1
         log.info("joined room %s again as %s", self.room_name, room.local_participant.identity)
         for participant in room.remote_participants.values():
             self._on_participant_connected(participant)
