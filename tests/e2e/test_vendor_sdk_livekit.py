@@ -101,3 +101,25 @@ def test_the_vendor_sdk_and_cli_through_our_simulated_manager(
         status = vendor(menlo, owner, "status", "--json")
         assert status.returncode == 0, status.stdout + status.stderr
         assert json.loads(status.stdout)["verdict"] == "READY", status.stdout
+
+        # And the other way: a robot the vendor's CLI saved is one asimov reaches.
+        saved = vendor(
+            menlo,
+            owner,
+            "robots",
+            "add",
+            "bench",
+            "--mode",
+            "livekit",
+            "--manager",
+            MANAGER,
+            "--credential",
+            CONTROL,
+            "--no-check",
+            "--no-input",
+        )
+        assert saved.returncode == 0, saved.stdout + saved.stderr
+        reached = run(owner, "--robot", "bench", "tail", "telemetry", "--once", "--json")
+        assert reached.returncode == 0, reached.stderr
+        ours = run(owner, "robots", "--json")
+        assert {robot["name"] for robot in json.loads(ours.stdout)} == {"lab", "bench"}
