@@ -324,3 +324,24 @@ def test_use_on_an_empty_store_says_how_to_add_one(run: Run, home: Path) -> None
         "`asimov robots add NAME` or `asimov setup`\n"
     )
     assert not home.exists()
+
+
+def test_a_saved_robots_limits_are_the_soft_limits_of_walk(run: Run, home: Path) -> None:
+    import socket
+
+    with socket.socket() as probe:  # a port nothing listens on, on this machine's loopback
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    home.write_text(
+        f'[robots.lab]\nmode = "livekit"\nmanager_url = "http://127.0.0.1:{port}"\n'
+        f'credential = "{SECRET}"\n\n[robots.lab.limits]\nvx = 0.2\nvy = 0.2\nvyaw = 0.4\n'
+    )
+    home.chmod(0o600)
+    refused = run("walk", "--vx", "0.3")
+    assert refused.exit_code == 2
+    assert "--vx 0.3 m/s is above the soft limit 0.2 m/s" in refused.stderr
+    # A flag still overrides the saved limit: the walk then goes on to the manager.
+    allowed = run("walk", "--vx", "0.3", "--max-vx", "0.3", "--duration", "1")
+    assert allowed.exit_code == 1
+    assert f"cannot reach the manager at http://127.0.0.1:{port}" in allowed.stderr
+    assert SECRET not in allowed.stderr
