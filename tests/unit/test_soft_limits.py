@@ -17,7 +17,7 @@ def test_a_saved_robots_limits_replace_the_caps_and_a_flag_still_overrides() -> 
     assert SoftLimits.from_options(saved=saved) == SoftLimits(0.2, 0.1, 0.3)
     assert SoftLimits.from_options(0.35, saved=saved) == SoftLimits(0.35, 0.1, 0.3)
     limits = SoftLimits.from_options(saved=saved)
-    with pytest.raises(UsageError, match="above the soft limit 0.2 m/s"):
+    with pytest.raises(UsageError, match=r"above the soft limit 0\.2 m/s"):
         limits.check(0.3, 0.0, 0.0)
 
 
