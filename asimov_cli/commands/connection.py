@@ -134,7 +134,7 @@ async def _through_manager(options: ConnectionOptions) -> Transport:
             f"the credential for {options.target} has the observe role: it watches only, and "
             "this command drives; nothing was sent (a control credential can)"
         )
-    if options.saved_robot:
+    if options.saved_robot and grant.room != options.room:  # the room resolve read is current
         _remember_room(options, grant.room)
 
     async def fresh_token() -> tuple[str, str]:
