@@ -59,6 +59,25 @@ def managed_robot(
     )
 
 
+def add_robot(
+    owner: dict[str, str], name: str, *extra: str, credential: str = CONTROL
+) -> subprocess.CompletedProcess[str]:
+    """`asimov robots add NAME` through the simulated manager, in mode livekit."""
+    return run(
+        owner,
+        "robots",
+        "add",
+        name,
+        "--mode",
+        "livekit",
+        "--manager",
+        MANAGER,
+        "--credential",
+        credential,
+        *extra,
+    )
+
+
 def received(tmp_path: Path) -> list[dict[str, object]]:
     record = tmp_path / "received.ndjson"
     if not record.exists():
@@ -100,19 +119,7 @@ def test_an_owner_signs_in_through_the_manager(
         assert half.returncode == 2 and "MENLO_CREDENTIAL" in half.stderr
 
         # A saved robot: saved once, then nothing typed again (it is the only one).
-        added = run(
-            owner,
-            "robots",
-            "add",
-            "lab",
-            "--mode",
-            "livekit",
-            "--manager",
-            MANAGER,
-            "--credential",
-            CONTROL,
-            "--no-check",
-        )
+        added = add_robot(owner, "lab", "--no-check")
         assert added.returncode == 0, added.stderr
         store = Path(owner["MENLO_HOME"], "robots.toml")
         assert oct(store.stat().st_mode & 0o777) == "0o600"
@@ -125,31 +132,9 @@ def test_an_owner_signs_in_through_the_manager(
         assert json.loads(listed.stdout)[0]["room"] == room_name, listed.stdout
 
         # Saving checks the robot live: a token, the room, a first state.
-        checked = run(
-            owner,
-            "robots",
-            "add",
-            "lab2",
-            "--mode",
-            "livekit",
-            "--manager",
-            MANAGER,
-            "--credential",
-            CONTROL,
-        )
+        checked = add_robot(owner, "lab2")
         assert checked.returncode == 0 and "first state" in checked.stderr, checked.stderr
-        failed = run(
-            owner,
-            "robots",
-            "add",
-            "lab3",
-            "--mode",
-            "livekit",
-            "--manager",
-            MANAGER,
-            "--credential",
-            "wrong-one",
-        )
+        failed = add_robot(owner, "lab3", credential="wrong-one")
         assert failed.returncode == 1 and "nothing was saved" in failed.stderr, failed.stderr
         assert "lab3" not in store.read_text() and "wrong-one" not in failed.stderr
 

@@ -24,7 +24,7 @@ import pytest
 import test_cli_livekit
 import test_manager_livekit
 from test_cli_livekit import BOUND_S, robot, run
-from test_manager_livekit import CONTROL, MANAGER, managed_robot, owner_env
+from test_manager_livekit import CONTROL, MANAGER, add_robot, managed_robot, owner_env
 
 from asimov_cli.transports.livekit_token import mint_token
 
@@ -79,20 +79,7 @@ def test_the_vendor_sdk_and_cli_through_our_simulated_manager(
         assert seen["walk"] == "MOVE", seen
 
         # A robot saved by asimov is one the vendor's CLI reads and reaches.
-        added = run(
-            owner,
-            "robots",
-            "add",
-            "lab",
-            "--mode",
-            "livekit",
-            "--manager",
-            MANAGER,
-            "--credential",
-            CONTROL,
-            "--default",
-            "--no-check",
-        )
+        added = add_robot(owner, "lab", "--default", "--no-check")
         assert added.returncode == 0, added.stderr
         menlo = str(Path(menlo_python).with_name("menlo"))  # the vendor's console script
         listed = vendor(menlo, owner, "robots", "--json")
