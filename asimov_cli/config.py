@@ -35,6 +35,7 @@ from asimov_cli.profiles import (
 )
 from asimov_cli.session.errors import UsageError
 from asimov_cli.wire.protocols import PROTOCOL_CHOICES, WireProtocol
+from asimov_cli.wire.udp_lane import COMMAND_PORT, STATE_PORT
 
 DEFAULT_CONNECT_TIMEOUT_S = 10.0
 DEFAULT_DISCOVERY_TIMEOUT_S = 10.0
@@ -93,6 +94,11 @@ class ConnectionFlags:
     record: str | None = None
     protocol: str | None = None
     allow_version_skew: bool = False
+    udp: str | None = None  # the robot's address on its LAN (the UDP lane)
+    mode: str | None = None  # udp, hybrid or livekit (asimov_cli.access.lanes)
+    udp_command_port: int | None = None
+    udp_state_port: int | None = None
+    allow_unsupported_robot: bool = False
 
 
 @dataclass(frozen=True)
@@ -114,6 +120,13 @@ class ConnectionOptions:
     precedence table (asimov_cli.access.resolve) chose the robot.
     `sends_commands` is set by a verb that drives: an observe credential is
     then refused before anything is sent.
+
+    `mode` is how the robot is reached (asimov_cli.access.lanes): `livekit`
+    (a room), `udp` (commands to `udp_host`:`udp_command_port`, state on this
+    machine's `udp_state_port`) or `hybrid` (UDP for control, the manager's
+    room for the rest). `needs_state` is cleared by a verb that only sends
+    (`asimov stop`): on the UDP lane it then leaves the state port to whoever
+    holds it.
     """
 
     sim: bool = False
@@ -142,6 +155,12 @@ class ConnectionOptions:
     record: str | None = None
     protocol: WireProtocol | None = None
     allow_version_skew: bool = False
+    mode: str = "livekit"
+    udp_host: str | None = None
+    udp_command_port: int = COMMAND_PORT
+    udp_state_port: int = STATE_PORT
+    allow_unsupported_robot: bool = False
+    needs_state: bool = True
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     @property
@@ -151,6 +170,9 @@ class ConnectionOptions:
             return "the built-in simulated robot"
         if self.replay:
             return f"the recording {self.replay}"
+        if self.mode in ("udp", "hybrid"):
+            robot = f"robot {self.saved_robot}" if self.saved_robot else "the robot"
+            return f"{robot} at {self.udp_host} over UDP"
         if self.manager:
             robot = f"robot {self.saved_robot}" if self.saved_robot else "the robot"
             return f"{robot} through its manager at {self.manager}"
@@ -349,7 +371,7 @@ def validate_connection(options: ConnectionOptions) -> None:
                 f"{name} must be a positive number of seconds "
                 f"({MIN_TIMEOUT_S:g} to {MAX_TIMEOUT_S:g}), got {value:g}"
             )
-    if options.sim or options.replay or options.manager:
+    if options.sim or options.replay or options.manager or options.mode == "udp":
         return  # a manager's answer is checked when it comes (asimov_cli.access.manager)
     if not options.url:
         raise UsageError(

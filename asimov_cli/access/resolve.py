@@ -17,6 +17,7 @@ import dataclasses
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING
 
+from asimov_cli.access.lanes import check_host, choose_lane
 from asimov_cli.access.precedence import PRECEDENCE  # noqa: F401  (the table this follows)
 from asimov_cli.config import (
     DEFAULT_CONNECT_TIMEOUT_S,
@@ -46,6 +47,7 @@ ENV_ROBOT = "MENLO_ROBOT"
 ENV_MODE = "MENLO_MODE"
 ENV_LIMITS = "MENLO_LIMITS"
 ENV_LABEL = "ASIMOV_LABEL"
+ENV_UDP_HOST = "MENLO_UDP_HOST"
 ENV_OLD_ROBOT = "ASIMOV_ROBOT"  # the participant identity before `--identity`
 
 _LIVEKIT_FLAGS = ("url", "token", "api_key", "api_secret", "profile")
@@ -66,7 +68,14 @@ def resolve(
     warnings: list[str] = []
     if env.get(ENV_OLD_ROBOT) and not env.get(ENV_IDENTITY):
         warnings.append(f"{ENV_OLD_ROBOT} is now ASIMOV_IDENTITY (--identity); it was ignored")
-    options = _resolve(flags, env, profile_file, load_store)
+    options, saved = _resolve(flags, env, profile_file, load_store)
+    options = choose_lane(
+        options,
+        flags,
+        wanted=flags.mode or env.get(ENV_MODE) or None,
+        wanted_from="--mode" if flags.mode else ENV_MODE,
+        saved=saved,
+    )
     if flags.label is not None and not options.manager:
         raise UsageError("--label names a session at a robot's manager: use it with --manager")
     options = _with_env_overrides(options, env)
@@ -75,48 +84,61 @@ def resolve(
     return options
 
 
+Found = tuple[ConnectionOptions, "SavedRobot | None"]
+
+
 def _resolve(
     flags: ConnectionFlags,
     env: Mapping[str, str],
     profile_file: ProfileFile | None,
     load_store: Callable[[], RobotStore],
-) -> ConnectionOptions:
+) -> Found:
+    """The winning row's options (its address in `udp_host`) and its saved robot, if any."""
     if flags.sim or flags.replay is not None:
         _refuse_with_sim_or_replay(flags)
-        return resolve_connection(flags, env, None, validate=False)
+        return resolve_connection(flags, env, None, validate=False), None
     check_recording_flags(flags)
     if flags.credential is not None and flags.manager is None:
         raise UsageError("--credential goes with --manager URL (a saved robot keeps its own)")
     livekit_flags = [f"--{k.replace('_', '-')}" for k in _LIVEKIT_FLAGS if getattr(flags, k)]
-    named = (("--manager", flags.manager), ("--robot", flags.robot))
-    rows = [name for name, value in named if value is not None] + livekit_flags[:1]
+    address = "--manager" if flags.manager is not None else "--udp" if flags.udp else None
+    rows = [name for name in (address, "--robot" if flags.robot else None) if name]
+    rows += livekit_flags[:1]
     if len(rows) > 1:
         raise UsageError(f"{rows[0]} and {rows[1]} name two ways to the robot: give one")
-    if flags.manager is not None:
+    if address is not None:
+        host = check_host(flags.udp, "--udp") if flags.udp else None
+        if flags.manager is None:
+            return _udp_only(flags, env, host, "--udp"), None
         credential = flags.credential or env.get(ENV_CREDENTIAL) or ""
         if not credential:
             raise UsageError(f"--manager needs a credential: --credential or {ENV_CREDENTIAL}")
-        return _through_manager(flags, env, flags.manager, credential, "--manager")
+        found = _through_manager(flags, env, flags.manager, credential, "--manager")
+        return dataclasses.replace(found, udp_host=host), None
     if flags.robot is not None:
         return _saved(flags, env, load_store(), flags.robot, "--robot")
     if livekit_flags:
-        return _livekit(flags, env, profile_file)
+        return _livekit(flags, env, profile_file), None
     manager, credential = env.get(ENV_MANAGER) or "", env.get(ENV_CREDENTIAL) or ""
+    host = check_host(env[ENV_UDP_HOST], ENV_UDP_HOST) if env.get(ENV_UDP_HOST) else None
     if manager or credential:
         if not (manager and credential):
             given, missing = (
                 (ENV_MANAGER, ENV_CREDENTIAL) if manager else (ENV_CREDENTIAL, ENV_MANAGER)
             )
             raise UsageError(f"{given} is set but {missing} is not: set both, or neither")
-        return _through_manager(flags, env, manager, credential, ENV_MANAGER)
+        found = _through_manager(flags, env, manager, credential, ENV_MANAGER)
+        return dataclasses.replace(found, udp_host=host), None
+    if host:
+        return _udp_only(flags, env, host, ENV_UDP_HOST), None
     if env.get(ENV_ROBOT):
         return _saved(flags, env, load_store(), env[ENV_ROBOT], ENV_ROBOT)
     if any(env.get(name) for name in (ENV_URL, ENV_TOKEN, ENV_PROFILE)):
-        return _livekit(flags, env, profile_file)
+        return _livekit(flags, env, profile_file), None
     store = load_store()
     if store.robots:
         return _saved(flags, env, store, None, "saved robots")
-    return _livekit(flags, env, profile_file)  # profiles.toml's default, or "no robot"
+    return _livekit(flags, env, profile_file), None  # profiles.toml's default, or "no robot"
 
 
 def _refuse_with_sim_or_replay(flags: ConnectionFlags) -> None:
@@ -126,6 +148,8 @@ def _refuse_with_sim_or_replay(flags: ConnectionFlags) -> None:
         ("--manager", flags.manager),
         ("--credential", flags.credential),
         ("--label", flags.label),
+        ("--udp", flags.udp),
+        ("--mode", flags.mode),
     ):
         if value is not None:
             raise UsageError(f"{which} cannot be used with {name}")
@@ -136,6 +160,39 @@ def _livekit(
 ) -> ConnectionOptions:
     options = resolve_connection(flags, env, profile_file, validate=False)
     return dataclasses.replace(options, source="LiveKit options")
+
+
+def _udp_only(
+    flags: ConnectionFlags,
+    env: Mapping[str, str],
+    host: str | None,
+    source: str,
+    *,
+    saved: SavedRobot | None = None,
+) -> ConnectionOptions:
+    """A robot reached at `host` on its LAN alone: nothing signs in (asimov_cli.access.lanes)."""
+    if flags.room is not None:
+        raise UsageError("--room names a LiveKit room; the UDP lane has none")
+    return ConnectionOptions(
+        udp_host=host,
+        mode="udp",
+        identity=flags.identity or env.get(ENV_IDENTITY) or None,
+        saved_robot=saved.name if saved is not None else None,
+        limits=_saved_limits(saved),
+        source=source,
+        connect_timeout=or_default(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
+        discovery_timeout=or_default(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
+        rejoin_timeout=or_default(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
+        record=flags.record,
+        protocol=parse_protocol(flags.protocol or env.get(ENV_PROTOCOL)),
+        allow_version_skew=flags.allow_version_skew,
+    )
+
+
+def _saved_limits(saved: SavedRobot | None) -> tuple[float, float, float] | None:
+    if saved is None or saved.limits is None:
+        return None
+    return (saved.limits.vx, saved.limits.vy, saved.limits.vyaw)
 
 
 def _through_manager(
@@ -158,9 +215,7 @@ def _through_manager(
         raise UsageError("--room does not apply through a manager: the manager names the room")
     label_text = flags.label if flags.label is not None else env.get(ENV_LABEL)
     label = check_label(label_text) if label_text else default_label()
-    limits = None
-    if saved is not None and saved.limits is not None:
-        limits = (saved.limits.vx, saved.limits.vy, saved.limits.vyaw)
+    limits = _saved_limits(saved)
     return ConnectionOptions(
         manager=manager_base_url(manager),
         credential=check_credential(credential),
@@ -185,7 +240,7 @@ def _saved(
     store: RobotStore,
     name: str | None,
     source: str,
-) -> ConnectionOptions:
+) -> Found:
     from asimov_cli.access.store import select_robot
 
     try:
@@ -195,46 +250,20 @@ def _saved(
             raise
         # `--robot` named the robot's participant identity before saved robots.
         raise UsageError(f"{error} (a participant identity is --identity now)") from None
-    mode = env.get(ENV_MODE) or robot.mode or _implied_mode(robot)
-    if mode != "livekit":
-        raise UsageError(
-            f"saved robot {robot.name} uses mode {mode} (commands over UDP on its LAN), "
-            "which asimov cannot drive yet; `asimov robots add "
-            f"{robot.name} --mode livekit` uses its manager instead"
-        )
-    if not robot.manager_url or not robot.credential:
-        raise UsageError(
-            f"saved robot {robot.name} has no manager URL or credential: "
-            f"`asimov robots add {robot.name} --manager URL --credential C` saves them"
-        )
     where = f"saved robot {robot.name}" + (f" ({source})" if source != "saved robots" else "")
-    options = _through_manager(flags, env, robot.manager_url, robot.credential, where, saved=robot)
-    return dataclasses.replace(options, warnings=store.warnings, saved_by_name=name is not None)
-
-
-def _implied_mode(robot: SavedRobot) -> str:
-    """The mode an entry without one implies, as the maker's SDK connects it.
-
-    Not `SavedRobot.effective_mode`, which is None when several modes fit (the
-    maker's CLI then asks): connecting, the SDK takes an address and a manager
-    together as hybrid.
-    """
-    if robot.udp_host and robot.manager_url:
-        return "hybrid"
-    return "udp" if robot.udp_host else "livekit"
+    host = check_host(robot.udp_host, f"{where}: udp_host") if robot.udp_host else None
+    if robot.manager_url and robot.credential:
+        options = _through_manager(
+            flags, env, robot.manager_url, robot.credential, where, saved=robot
+        )
+        options = dataclasses.replace(options, udp_host=host)
+    else:  # an address alone, or nothing: choose_lane names what the mode lacks
+        options = _udp_only(flags, env, host, where, saved=robot)
+    options = dataclasses.replace(options, warnings=store.warnings, saved_by_name=name is not None)
+    return options, robot
 
 
 def _with_env_overrides(options: ConnectionOptions, env: Mapping[str, str]) -> ConnectionOptions:
-    from asimov_cli.access.saved_robot import MODES
-
-    mode = env.get(ENV_MODE)
-    if mode and not (options.sim or options.replay):
-        if mode not in MODES:
-            raise UsageError(f"{ENV_MODE} must be one of {', '.join(MODES)}, got {mode!r}")
-        if mode != "livekit" and not options.saved_robot:
-            raise UsageError(
-                f"{ENV_MODE}={mode}: asimov cannot drive over UDP yet; unset it or set livekit"
-            )
     text = env.get(ENV_LIMITS)
     if text and not (options.sim or options.replay):
         from asimov_cli.access.saved_robot import parse_limits

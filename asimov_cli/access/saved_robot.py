@@ -26,6 +26,12 @@ REQUIRED: Mapping[Mode, tuple[str, ...]] = {
     "livekit": ("manager_url", "credential"),
 }
 """What each mode needs saved."""
+SAVE_FLAGS: Mapping[str, str] = {
+    "udp_host": "--udp HOST",
+    "manager_url": "--manager URL",
+    "credential": "--credential C",
+}
+"""The `asimov robots add` flag that saves each key a mode needs."""
 
 _NAME = re.compile(r"[A-Za-z0-9._-]{1,64}")
 _CAPS = {"vx": (WIRE_VX, "m/s"), "vy": (WIRE_VY, "m/s"), "vyaw": (WIRE_VYAW, "rad/s")}

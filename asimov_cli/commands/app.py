@@ -91,6 +91,11 @@ def root(
     robot: options.Robot = None,
     manager: options.Manager = None,
     credential: options.Credential = None,
+    udp: options.Udp = None,
+    mode: options.Mode = None,
+    udp_command_port: options.UdpCommandPort = None,
+    udp_state_port: options.UdpStatePort = None,
+    allow_unsupported_robot: options.AllowUnsupportedRobot = False,
     label: options.Label = None,
     profile: options.Profile = None,
     connect_timeout: options.ConnectTimeout = None,
@@ -152,6 +157,11 @@ def root(
         record=record,
         protocol=protocol,
         allow_version_skew=allow_version_skew,
+        udp=udp,
+        mode=mode,
+        udp_command_port=udp_command_port,
+        udp_state_port=udp_state_port,
+        allow_unsupported_robot=allow_unsupported_robot,
     )
     try:
         resolved = options.build_connection_options(flags)

@@ -169,6 +169,54 @@ Credential = Annotated[
         rich_help_panel=CONNECTION,
     ),
 ]
+Udp = Annotated[
+    str | None,
+    typer.Option(
+        "--udp",
+        metavar="HOST",
+        help="The robot's address on its LAN: commands over UDP to HOST:8850, state on this "
+        "machine's port 8851 at 200 Hz. With --manager: hybrid. (env: MENLO_UDP_HOST)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+Mode = Annotated[
+    str | None,
+    typer.Option(
+        "--mode",
+        metavar="udp|hybrid|livekit",
+        help="How to reach the robot: udp (its LAN alone), hybrid (UDP for control, its "
+        "room for the rest) or livekit (its room). Default: what the address and manager "
+        "given imply. (env: MENLO_MODE)",
+        rich_help_panel=CONNECTION,
+    ),
+]
+UdpCommandPort = Annotated[
+    int | None,
+    typer.Option(
+        "--udp-command-port",
+        metavar="PORT",
+        help="The robot's UDP port for commands. Default: 8850.",
+        rich_help_panel=CONNECTION,
+    ),
+]
+UdpStatePort = Annotated[
+    int | None,
+    typer.Option(
+        "--udp-state-port",
+        metavar="PORT",
+        help="This machine's UDP port the robot sends state to. Default: 8851.",
+        rich_help_panel=CONNECTION,
+    ),
+]
+AllowUnsupportedRobot = Annotated[
+    bool,
+    typer.Option(
+        "--allow-unsupported-robot",
+        help="Drive over UDP a robot whose /api/version names another model or Robot OS "
+        "line than asimov_1 on 0.2.3 or later (at your own risk).",
+        rich_help_panel=CONNECTION,
+    ),
+]
 Label = Annotated[
     str | None,
     typer.Option(
@@ -275,12 +323,16 @@ def defer_error(ctx: typer.Context, error: AsimovError) -> None:
     ctx.meta[_DEFERRED_ERROR] = error
 
 
-def connection_options(ctx: typer.Context, *, sends_commands: bool = False) -> ConnectionOptions:
+def connection_options(
+    ctx: typer.Context, *, sends_commands: bool = False, needs_state: bool = True
+) -> ConnectionOptions:
     """The ConnectionOptions the root callback stored for this invocation.
 
     A bad option (an unknown profile, `--sim` with `--url`, ...) ends the command
     here with its one-line error and exit code 2, as does a command that
-    `sends_commands` given a recording (`--replay`) as its robot.
+    `sends_commands` given a recording (`--replay`) as its robot. A command
+    that only sends (`asimov stop`) clears `needs_state`: on the UDP lane it
+    then leaves the state port to whoever holds it.
     """
     from asimov_cli.config import ConnectionOptions
 
@@ -297,9 +349,11 @@ def connection_options(ctx: typer.Context, *, sends_commands: bool = False) -> C
                 f"`asimov {ctx.info_name}` sends commands and {options.target} "
                 "cannot take any; nothing was sent"
             )
-    if sends_commands:
+    if sends_commands or not needs_state:
         import dataclasses
 
         # An observe credential is refused once the manager says so, before the join.
-        options = dataclasses.replace(options, sends_commands=True)
+        options = dataclasses.replace(
+            options, sends_commands=sends_commands, needs_state=needs_state
+        )
     return options

@@ -4,16 +4,21 @@ A check mints a token through the robot's manager, joins its room and waits for
 a first state, all within `timeout_s`; it returns one line saying what it
 reached and raises an AsimovError saying what failed. The commands save nothing
 when it fails (`asimov setup` asks first). Tests replace `check_saved_robot` on
-this module. Until asimov has the UDP lane, a robot saved for UDP alone cannot
-be checked; a hybrid one is checked through its manager.
+this module. A robot saved for UDP is checked on its LAN (the version gate,
+then a first state on the state port); a hybrid one on both lanes.
 """
 
 from __future__ import annotations
 
 import asyncio
+from typing import TYPE_CHECKING
 
+from asimov_cli.access.saved_robot import Mode
 from asimov_cli.access.store import SavedRobot
 from asimov_cli.session.errors import NotReached, UsageError
+
+if TYPE_CHECKING:
+    from asimov_cli.config import ConnectionOptions
 
 
 async def check_saved_robot(robot: SavedRobot, *, timeout_s: float = 8.0) -> str:
@@ -22,14 +27,17 @@ async def check_saved_robot(robot: SavedRobot, *, timeout_s: float = 8.0) -> str
     from asimov_cli.commands.connection import open_session
     from asimov_cli.config import ConnectionOptions
 
-    if not robot.manager_url or not robot.credential:
-        raise UsageError(
-            f"{robot.name} is saved for UDP alone, which asimov cannot check yet: use --no-check"
-        )
+    mode = robot.mode or _implied_mode(robot)
+    missing = robot.missing(mode)
+    if missing:
+        raise UsageError(f"{robot.name}: mode {mode} needs {missing[0]}, which is not saved")
+    signs_in = mode != "udp"
     options = ConnectionOptions(
-        manager=manager_base_url(robot.manager_url),
-        credential=check_credential(robot.credential),
-        label=default_label(),
+        mode=mode,
+        udp_host=robot.udp_host if mode != "livekit" else None,
+        manager=manager_base_url(robot.manager_url) if signs_in and robot.manager_url else None,
+        credential=check_credential(robot.credential) if signs_in and robot.credential else None,
+        label=default_label() if signs_in else None,
         saved_robot=robot.name,
         source="the live check",
         connect_timeout=timeout_s,
@@ -42,7 +50,21 @@ async def check_saved_robot(robot: SavedRobot, *, timeout_s: float = 8.0) -> str
             protocol = session.protocol
     except TimeoutError:
         raise NotReached(
-            f"{robot.name}: no state from the robot within {timeout_s:g} s "
-            f"(through its manager at {options.manager})"
+            f"{robot.name}: no state from the robot within {timeout_s:g} s ({_route(options)})"
         ) from None
     return f"{where}: first state #{frame.sequence}, {protocol} protocol"
+
+
+def _implied_mode(robot: SavedRobot) -> Mode:
+    """The mode an entry without one is reached on, as asimov_cli.access.lanes implies it."""
+    if robot.udp_host:
+        return "hybrid" if robot.manager_url else "udp"
+    return "livekit"
+
+
+def _route(options: ConnectionOptions) -> str:
+    if options.mode == "udp":
+        return f"over UDP at {options.udp_host}"
+    if options.mode == "hybrid":
+        return f"over UDP at {options.udp_host}, with its manager at {options.manager}"
+    return f"through its manager at {options.manager}"

@@ -19,6 +19,7 @@ from typing import Annotated
 
 import typer
 
+from asimov_cli.access.saved_robot import SAVE_FLAGS
 from asimov_cli.access.store import (
     SavedRobot,
     check_mode,
@@ -35,7 +36,7 @@ from asimov_cli.commands.output import error_line, user_errors, warn, write_line
 from asimov_cli.model.text import escape_control
 from asimov_cli.session.errors import AsimovError, UsageError
 
-FLAGS = {"udp_host": "--udp HOST", "manager_url": "--manager URL", "credential": "--credential C"}
+FLAGS = SAVE_FLAGS
 EXIT_INTERRUPTED = 130
 
 

@@ -42,7 +42,7 @@ def stop(
     trajectory in the room stops at once and exits 4 ("stopped by <you>").
     It does not change the mode: use `asimov damp` to go limp.
     """
-    conn = connection_options(ctx, sends_commands=True)
+    conn = connection_options(ctx, sends_commands=True, needs_state=False)
     run_motion(_stop(conn, as_json))
 
 

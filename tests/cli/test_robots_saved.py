@@ -281,13 +281,16 @@ def test_a_failed_check_saves_nothing_and_exits_with_its_code(
     assert saved.read_text() == VENDOR
 
 
-def test_a_udp_robot_cannot_be_checked_yet(run: Run, home: Path) -> None:
-    result = run("robots", "add", "bench", "--udp", "10.0.0.9")
-    assert result.exit_code == 2
-    assert result.stderr == (
-        "asimov: error: bench is saved for UDP alone, which asimov cannot check yet: "
-        "use --no-check; nothing was saved\n"
-    )
+def test_a_udp_robot_is_checked_on_its_lan_and_not_saved_when_nothing_answers(
+    run: Run, home: Path
+) -> None:
+    # Nothing answers /api/version on this loopback address (a closed port, or not the edge).
+    result = run("robots", "add", "bench", "--udp", "127.0.0.3")
+    assert result.exit_code == 3
+    assert result.stderr.startswith("asimov: error: ")
+    assert "http://127.0.0.3:3000/api/version" in result.stderr
+    assert result.stderr.endswith("; nothing was saved\n")
+    assert result.stderr.count("\n") == 1
     assert not home.exists()
 
 

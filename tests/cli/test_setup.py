@@ -136,10 +136,10 @@ def test_a_failed_check_asks_and_saves_nothing_by_default(
     child = spawn("as-is", "setup")
     child.answer("Robot name [asimov]: ", "bench")
     child.answer(MODE, "udp")
-    child.answer("Robot address (IP or hostname): ", "10.0.0.9")
+    child.answer("Robot address (IP or hostname): ", "127.0.0.3")
     child.answer("Save anyway? [y/N] ", "")
     assert child.wait() == 4
-    expected = "the check failed: bench is saved for UDP alone, which asimov cannot check yet"
+    expected = "the check failed: could not read the robot's version at http://127.0.0.3:3000"
     assert expected in child.text()
     assert not (home / "robots.toml").exists()
 
@@ -148,12 +148,12 @@ def test_save_anyway_saves(spawn: Callable[..., Child], home: Path) -> None:
     child = spawn("as-is", "setup")
     child.answer("Robot name [asimov]: ", "bench")
     child.answer(MODE, "udp")
-    child.answer("Robot address (IP or hostname): ", "10.0.0.9")
+    child.answer("Robot address (IP or hostname): ", "127.0.0.3")
     child.answer("Save anyway? [y/N] ", "y")
     assert child.wait() == 0, child.text()
     assert tomllib.loads((home / "robots.toml").read_text()) == {
         "default": "bench",
-        "robots": {"bench": {"mode": "udp", "udp_host": "10.0.0.9"}},
+        "robots": {"bench": {"mode": "udp", "udp_host": "127.0.0.3"}},
     }
 
 

@@ -51,7 +51,8 @@ def of(
 def test_the_table_is_what_help_shows() -> None:
     text = precedence_text()
     assert text.splitlines()[0] == "1. --sim, --replay: the built-in simulator, or a recording."
-    assert len(text.splitlines()) == len(PRECEDENCE) == 9
+    assert len(text.splitlines()) == len(PRECEDENCE) + 1 == 10
+    assert text.splitlines()[-1].startswith("Then --mode")
 
 
 def test_a_manager_by_flags_takes_the_credential_from_the_flag_or_the_environment() -> None:
@@ -130,17 +131,13 @@ def test_the_stores_default_then_its_only_robot_then_profiles() -> None:
     assert (options.url, options.profile, options.manager) == ("ws://127.0.0.1:7880", "dev", None)
 
 
-def test_saved_robots_asimov_cannot_drive_yet_are_refused_with_one_line() -> None:
-    hybrid = SavedRobot(name="h", mode="hybrid", udp_host="10.0.0.7", manager_url="http://x",
-                        credential="c")  # fmt: skip
-    with pytest.raises(UsageError, match="saved robot h uses mode hybrid"):
-        of(store=RobotStore(robots=(hybrid,)))
+def test_saved_robots_that_lack_what_their_mode_needs_are_refused_with_one_line() -> None:
     bare = SavedRobot(name="b", mode="livekit", manager_url="http://x")
-    with pytest.raises(UsageError, match="saved robot b has no manager URL or credential"):
+    with pytest.raises(UsageError, match="saved robot b uses mode livekit, which needs credential"):
         of(store=RobotStore(robots=(bare,)))
-    with pytest.raises(UsageError, match="saved robot lab uses mode udp"):
+    with pytest.raises(UsageError, match="saved robot lab uses mode udp, which needs udp_host"):
         of(env={"MENLO_MODE": "udp"}, store=STORE)  # MENLO_MODE overrides the saved mode
-    with pytest.raises(UsageError, match="MENLO_MODE=udp"):
+    with pytest.raises(UsageError, match="mode udp needs the robot's address"):
         of(env={"MENLO_MODE": "udp", "LIVEKIT_URL": "ws://x", "LIVEKIT_TOKEN": "t"})
 
 
