@@ -94,6 +94,9 @@ async def _transport(
         settings = {f.name: str(getattr(config, f.name)) for f in dataclasses.fields(config)}
         return link.client, settings
 
+    if options.mode in ("udp", "hybrid"):
+        return await _udp_lane(options), None
+
     from asimov_cli.transports.livekit import LiveKitTransport, default_identity, mint_token
 
     if options.manager:
@@ -116,11 +119,51 @@ async def _transport(
     return transport, None
 
 
-async def _through_manager(options: ConnectionOptions) -> Transport:
+async def _udp_lane(options: ConnectionOptions) -> Transport:
+    """The robot on its LAN: UDP alone, or (hybrid) UDP with its room through the manager.
+
+    The address must resolve (else UsageError, exit 2); the transport then asks
+    the robot's version before any socket opens. In hybrid the manager's role
+    covers the room only: UDP is unauthenticated, so an observe credential
+    still drives (its room is then watched only).
+    """
+    import asyncio
+    import socket
+
+    from asimov_cli.transports.udp import UdpTransport
+
+    assert options.udp_host is not None  # choose_lane checked it
+    try:
+        await asyncio.get_running_loop().getaddrinfo(
+            options.udp_host, None, family=socket.AF_INET, type=socket.SOCK_DGRAM
+        )
+    except OSError as error:
+        reason = error.strerror or str(error)
+        raise UsageError(
+            f"cannot resolve the robot's address {options.udp_host!r} ({reason}); nothing was sent"
+        ) from None
+    udp = UdpTransport(
+        options.udp_host,
+        command_port=options.udp_command_port,
+        state_port=options.udp_state_port,
+        version_timeout=options.connect_timeout,
+        discovery_timeout=options.discovery_timeout,
+        allow_unsupported=options.allow_unsupported_robot,
+        receives_state=options.needs_state,
+    )
+    if options.mode == "udp":
+        return udp
+    from asimov_cli.transports.hybrid import HybridTransport
+
+    return HybridTransport(udp, await _through_manager(options, room_only=True))
+
+
+async def _through_manager(options: ConnectionOptions, *, room_only: bool = False) -> Transport:
     """A LiveKit transport signed in through the robot's manager: a fresh token every join.
 
     The first token comes before anything else, so an observe credential given
-    to a verb that drives is refused (ObserveOnly, exit 3) before the join.
+    to a verb that drives is refused (ObserveOnly, exit 3) before the join,
+    unless the room is `room_only` (hybrid: the commands go over UDP).
     """
     from asimov_cli.access.manager import Role, TokenSource
     from asimov_cli.session.errors import ObserveOnly
@@ -129,7 +172,7 @@ async def _through_manager(options: ConnectionOptions) -> Transport:
     assert options.manager and options.credential and options.label
     source = TokenSource(options.manager, options.credential, options.label)
     grant = await source()
-    if grant.role is Role.OBSERVE and options.sends_commands:
+    if grant.role is Role.OBSERVE and options.sends_commands and not room_only:
         raise ObserveOnly(
             f"the credential for {options.target} has the observe role: it watches only, and "
             "this command drives; nothing was sent (a control credential can)"
