@@ -110,8 +110,13 @@ class Transport(abc.ABC):
 class CommandHandler(Protocol):
     """Called on the robot side with (payload, received_us) for each command packet."""
 
-    def __call__(self, payload: bytes, received_us: int, *, lossy: bool = False) -> None:
-        """`lossy`: it came as a frame of the lossy `commands` data track, not a packet."""
+    def __call__(
+        self, payload: bytes, received_us: int, *, lossy: bool = False, sender: str = ""
+    ) -> None:
+        """`lossy`: it came as a frame of the lossy `commands` data track, not a packet.
+
+        `sender`: a UDP datagram's source address (`ip:port`); empty on other links.
+        """
 
 
 class RobotEndpoint(abc.ABC):

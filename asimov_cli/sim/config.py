@@ -4,7 +4,7 @@ Two clocks run in the simulator. *Sim time* drives physics: the STAND ramp,
 the arming hold, gait, heating, diagnostics and periodic errors. *Link time*
 (sim time divided by `time_scale`, i.e. real seconds under `SimRunner`) drives
 what is about the client's sending rate: the velocity watchdog, the
-trajectory session timeout (200 ms) and the controller timeout, because a
+trajectory session timeout (`trajectory_timeout_s`, 200 ms) and the controller timeout, because a
 client re-sends at 10 Hz (streams at 50 Hz) of real time however fast the
 physics runs. With `time_scale=1` the two are the same.
 """
@@ -40,6 +40,12 @@ CAN_BUS_MOTORS = (7, 6, 6, 6)
 UINT32_MAX = 0xFFFFFFFF
 UINT64_MAX = 0xFFFFFFFFFFFFFFFF
 
+ROBOT_MODEL = "asimov_1"
+"""The `robot_model` the simulated robot reports unless told: the one the vendor SDK supports."""
+
+ROBOT_OS_VERSION = "0.2.3"
+"""The `robot_os_version` it reports unless told: the vendor SDK supports 0.2.x from 0.2.3 on."""
+
 CONTROL_LOOP_HZ = 500.0
 POLICY_HZ = 50.0
 
@@ -64,7 +70,9 @@ class SimConfig:
     error_every_s: sim seconds between periodic EdgeError events (None: never).
     ambient_c: temperature the motors cool toward.
     velocity_timeout_s: link seconds without a velocity in MOVE before the robot
-        stops walking (see `SimRobot`).
+        stops walking (see `SimRobot`; 2 s on the UDP lane).
+    trajectory_timeout_s: link seconds without a trajectory packet before a
+        trajectory session auto-DAMPs (200 ms, the cloud docs'; 2 s on the UDP lane).
     diagnostics_every_s: sim seconds between EdgeDiagnostics events.
     camera_active / mic_active: reported in diagnostics; they also decide whether
         telemetry carries recent media timestamps.
@@ -84,6 +92,8 @@ class SimConfig:
     lean_deg: standing (STAND, MOVE), the body leans this many degrees, as if propped
         on a stand; from 30° on (projected gravity z at or above -0.87) it is never
         armed, so a velocity leaves it in STAND (for arming tests).
+    robot_model / robot_os_version (sdk): what the robot answers to edge.getSystemInfo
+        (and `asimov sim --udp`'s /api/version), for version-gate tests.
     restart_after_s: the firmware restarts once, this many real seconds in: a new
         epoch, state and telemetry sequences from 1, the firmware clock from near
         0, DAMP (robot-restarted tests).
@@ -102,6 +112,7 @@ class SimConfig:
     error_every_s: float | None = None
     ambient_c: float = 30.0
     velocity_timeout_s: float = 0.5
+    trajectory_timeout_s: float = 0.2
     diagnostics_every_s: float = 1.0
     camera_active: bool = True
     mic_active: bool = True
@@ -113,12 +124,15 @@ class SimConfig:
     firmware_epoch: int | None = None
     restart_after_s: float | None = None
     lean_deg: float = 0.0
+    robot_model: str = ROBOT_MODEL
+    robot_os_version: str = ROBOT_OS_VERSION
 
     def __post_init__(self) -> None:
         _within("time_scale", self.time_scale, 1e-3, 1e3)
         _within("telemetry_hz", self.telemetry_hz, 0.1, 1000.0)
         _within("controller_timeout_s", self.controller_timeout_s, 0.01, 1e6)
         _within("velocity_timeout_s", self.velocity_timeout_s, 0.01, 1e6)
+        _within("trajectory_timeout_s", self.trajectory_timeout_s, 0.01, 1e6)
         _within("diagnostics_every_s", self.diagnostics_every_s, 0.01, 1e6)
         _within("ambient_c", self.ambient_c, -40.0, 60.0)
         _within("lean_deg", self.lean_deg, 0.0, 60.0)
@@ -153,6 +167,10 @@ class SimConfig:
             )
         if self.restart_after_s is not None:
             _within("restart_after_s", self.restart_after_s, 0.0, 1e6)
+        for name in ("robot_model", "robot_os_version"):
+            text = getattr(self, name)
+            if not isinstance(text, str) or len(text) > 256 or not text.isprintable():
+                raise ValueError(f"{name} must be printable text of at most 256 characters")
 
 
 def _within(name: str, value: float, low: float, high: float) -> None:

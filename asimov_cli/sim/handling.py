@@ -221,7 +221,7 @@ class ModeMachine:
             return True, note
         if self._session is None:
             # From STAND or straight from DAMP: PD engages on this first packet.
-            self._session = TrajectorySession(self.body.pos)
+            self._session = TrajectorySession(self.body.pos, self.config.trajectory_timeout_s)
             self._mode = RobotMode.MOVE
             self._ramp_elapsed = None
             self._velocity = Velocity()

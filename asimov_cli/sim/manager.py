@@ -21,15 +21,15 @@ simulator's room, so a client of the robot's manager (the vendor SDK's
 Tokens come from a `Mint` the caller injects (this layer does not import
 livekit), so the rules here are testable with a fake. Every mint is logged as
 one line, `manager: minted a <role> token for <identity>`: never a token or a
-credential. The server is plain asyncio (`manager_http` reads the requests),
-in the caller's event loop: `async with SimManager(...)` listens, and leaving
-the block closes the socket and ends any connection still open.
+credential. The server is plain asyncio (`manager_http` reads the requests,
+`http_server` holds the connections), in the caller's event loop:
+`async with SimManager(...)` listens, and leaving the block closes the socket
+and ends any connection still open.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import hmac
 import ipaddress
 import json
@@ -43,6 +43,7 @@ from urllib.parse import urlsplit, urlunsplit
 
 from asimov_cli.model.text import escape_control
 from asimov_cli.sim import manager_http as http
+from asimov_cli.sim.http_server import OneRequestServer
 
 Role = Literal["control", "observe"]
 """What a credential's token may do: `control` publishes data (drives); `observe` only watches."""
@@ -157,35 +158,21 @@ class SimManager:
         self._credentials = tuple(credentials)
         self._mint = mint
         self._log = log
-        self._server: asyncio.Server | None = None
-        self._connections: set[asyncio.Task[None]] = set()
-        self._closing = False
+        self._http = OneRequestServer(self._serve, timeout_s=REQUEST_TIMEOUT_S)
         self.minted = 0
 
     async def start(self, host: str, port: int) -> tuple[str, int]:
         """Listen on `host:port` (port 0: any free one); the address really bound."""
-        self._server = await asyncio.start_server(self._connection, host, port, limit=http.MAX_LINE)
-        return self.address
+        return await self._http.start(host, port)
 
     @property
     def address(self) -> tuple[str, int]:
         """The (host, port) listened on; RuntimeError before `start`."""
-        if self._server is None:
-            raise RuntimeError("the manager is not listening")
-        bound = self._server.sockets[0].getsockname()
-        return str(bound[0]), int(bound[1])
+        return self._http.address
 
     async def close(self) -> None:
         """Stop listening and end every connection still open."""
-        self._closing = True
-        if self._server is not None:
-            self._server.close()
-        for task in list(self._connections):
-            task.cancel()
-        await asyncio.gather(*self._connections, return_exceptions=True)
-        if self._server is not None:
-            await self._server.wait_closed()
-            self._server = None
+        await self._http.close()
 
     async def __aenter__(self) -> SimManager:
         return self
@@ -250,30 +237,6 @@ class SimManager:
                 found = credential
         return found
 
-    async def _connection(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        task = asyncio.current_task()
-        assert task is not None
-        self._connections.add(task)
-        try:
-            async with asyncio.timeout(REQUEST_TIMEOUT_S):
-                answer, unread = await self._serve(reader, writer)
-                writer.write(answer)
-                await writer.drain()
-                if unread:
-                    await _discard(reader, writer)
-        except (TimeoutError, ConnectionError):
-            pass
-        except asyncio.CancelledError:
-            # Ended by close(). Re-raised, it would be logged by asyncio's stream protocol
-            # as an error in a connection callback.
-            if not self._closing:
-                raise
-        finally:
-            self._connections.discard(task)
-            writer.close()
-            with contextlib.suppress(ConnectionError):
-                await writer.wait_closed()
-
     async def _serve(
         self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
     ) -> tuple[bytes, bool]:
@@ -307,24 +270,3 @@ class SimManager:
             f"manager: refused {escape_control(method)} {escape_control(path[:200])}: "
             f"{reason} ({answer.status})"
         )
-
-
-DISCARD_LIMIT = 1024 * 1024
-"""The most bytes read and dropped after an early answer (see `_discard`)."""
-
-
-async def _discard(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-    """Drop what the client still sends after an answer given before its body was read.
-
-    Closing a socket with unread input makes the kernel reset the connection,
-    and the reset can reach the client before it has read the answer. So the
-    server says it is done (EOF) and reads what follows, up to a bound.
-    """
-    if writer.can_write_eof():
-        writer.write_eof()
-    dropped = 0
-    while dropped < DISCARD_LIMIT:
-        chunk = await reader.read(64 * 1024)
-        if not chunk:
-            return
-        dropped += len(chunk)

@@ -18,6 +18,9 @@ RELIABLE = "reliable"
 LOSSY = "lossy"
 """A command that came as a frame of the lossy `commands` data track (SDK protocol)."""
 
+DATAGRAM = "udp"
+"""A command that came as a UDP datagram (the UDP lane; `sender` names its source)."""
+
 _KIND_OF_ARM = {"policy": "velocity", "all_trajectory": "trajectory", None: "mode"}
 
 
@@ -30,9 +33,11 @@ class ReceivedCommand:
     `received_us` the edge clock when they did. `applied` says whether the
     command took effect; `note` says why not (e.g. "ignored: velocity in DAMP"),
     and `mode_after` is the mode the robot reported once it had handled it.
-    SDK protocol only: `path` is how it came (`RELIABLE` or `LOSSY`),
-    `rejection` why the robot refused to read it at all (empty when it did), and
-    `eol` whether it carried field 9, the maker's end-of-line arm.
+    SDK protocol only: `path` is how it came (`RELIABLE`, `LOSSY` or
+    `DATAGRAM`), `rejection` why the robot refused to read it at all (empty
+    when it did), `eol` whether it carried field 9, the maker's end-of-line
+    arm, and `sender` who sent it when the link says (a datagram's source
+    address, `ip:port`; UDP is unauthenticated: anyone may).
     """
 
     command: pb.CloudCommand | io.RobotCommand | None
@@ -44,6 +49,7 @@ class ReceivedCommand:
     path: str = RELIABLE
     rejection: str = ""
     eol: bool = False
+    sender: str = ""
 
     @property
     def kind(self) -> str:
@@ -76,6 +82,7 @@ class ReceivedCommand:
             "received_us": self.received_us,
             "protocol": "sdk",
             "path": self.path,
+            **({"sender": self.sender} if self.sender else {}),
             "kind": self.kind,
             "applied": self.applied,
             "note": self.note,

@@ -20,7 +20,7 @@ from asimov_cli.sim.body import Body, Velocity
 from asimov_cli.sim.config import ARM_HOLD_S, FALLEN_GRAVITY_Z, UPRIGHT_GRAVITY_Z, SimConfig
 from asimov_cli.sim.events import EdgeEvents
 from asimov_cli.sim.handling import AutoDamp
-from asimov_cli.sim.record import LOSSY, RELIABLE, ReceivedCommand
+from asimov_cli.sim.record import DATAGRAM, LOSSY, RELIABLE, ReceivedCommand
 from asimov_cli.sim.sdk_robot import SdkFirmware
 from asimov_cli.sim.sdk_state import StateBuilder
 from asimov_cli.sim.telemetry import TelemetryBuilder
@@ -72,9 +72,10 @@ class SimRobot(SdkFirmware):
       is no balance. Each request replaces the schedule (see `sim.trajectory`).
       A velocity during a session is ignored (the simulator's choice: the page
       names no trajectory-to-policy switch; send STAND first). When no
-      trajectory packet has arrived for `SESSION_TIMEOUT_S` (200 ms) of link
-      time, the robot auto-DAMPs; `step` splits itself at that instant, so the
-      DAMP happens exactly 200 ms after the last packet whatever the step size.
+      trajectory packet has arrived for `config.trajectory_timeout_s` (200 ms;
+      2 s on the UDP lane) of link time, the robot auto-DAMPs; `step` splits
+      itself at that instant, so the DAMP happens exactly that long after the
+      last packet whatever the step size.
     - DAMP from anywhere goes limp, and a standing body collapses. A collapse
       from MOVE (policy or trajectory) of a body that was upright is a fall:
       FALL_DETECTED is set once gravity z rises above -0.5 and clears when the
@@ -149,15 +150,17 @@ class SimRobot(SdkFirmware):
 
     # ---------------------------------------------------------------- input
     def handle_command(
-        self, payload: bytes, received_us: int, *, lossy: bool = False
+        self, payload: bytes, received_us: int, *, lossy: bool = False, sender: str = ""
     ) -> ReceivedCommand | None:
         """Decode and apply one command packet (`lossy`: it came on the commands track).
 
+        `sender`: the source address of a UDP datagram (recorded; path `udp`).
         Cloud protocol: undecodable bytes are only counted. SDK protocol: every
         packet is recorded, a rejected one with its reason (`sim.sdk_wire`).
         """
         if self.config.protocol is WireProtocol.SDK:
-            return self._handle_robot_command(payload, received_us, LOSSY if lossy else RELIABLE)
+            path = LOSSY if lossy else DATAGRAM if sender else RELIABLE
+            return self._handle_robot_command(payload, received_us, path, sender)
         command = codec.decode_command(payload)
         if command is None:
             self.undecodable += 1

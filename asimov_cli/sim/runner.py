@@ -148,7 +148,9 @@ class SimRunner:
         self.robot.step((now - self._stepped_at) * self.robot.config.time_scale)
         self._stepped_at = now
 
-    def _on_command(self, payload: bytes, received_us: int, *, lossy: bool = False) -> None:
+    def _on_command(
+        self, payload: bytes, received_us: int, *, lossy: bool = False, sender: str = ""
+    ) -> None:
         if self.failure is not None:
             return
         try:
@@ -156,7 +158,7 @@ class SimRunner:
         except Exception as exc:  # as a crashed tick would: stop, do not half-handle
             self._fail(exc)
             return
-        record = self.robot.handle_command(payload, received_us, lossy=lossy)
+        record = self.robot.handle_command(payload, received_us, lossy=lossy, sender=sender)
         if record is not None and self.on_received is not None:
             self.on_received(record)
         self._wake.set()

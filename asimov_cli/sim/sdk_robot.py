@@ -5,7 +5,8 @@ mode machine), keeps the boot's epoch (its state's; a command's is not
 checked), and answers edge.getSystemInfo.
 
 To edge.getSystemInfo it answers as a robot the vendor SDK supports (model
-`asimov_1` on Robot OS 0.2.3: the SDK refuses to connect to anything else),
+`asimov_1` on Robot OS 0.2.3: the SDK refuses to connect to anything else;
+`SimConfig.robot_model` and `robot_os_version` change them, for gate tests),
 and says it is simulated in keys of its own that a reader of the two facts
 does not trip on: `"simulated": true` and `"simulator": "asimov-cli <version>"`.
 """
@@ -16,17 +17,14 @@ import json
 
 from asimov_cli import __version__
 from asimov_cli.sim import sdk_wire
+from asimov_cli.sim.config import ROBOT_MODEL, ROBOT_OS_VERSION, SimConfig
 from asimov_cli.sim.events import EdgeEvents
 from asimov_cli.sim.handling import ModeMachine
 from asimov_cli.sim.record import ReceivedCommand
 from asimov_cli.sim.sdk_state import StateBuilder
 from asimov_cli.sim.telemetry import TelemetryBuilder
 
-ROBOT_MODEL = "asimov_1"
-"""The `robot_model` the simulated robot reports: the one model the vendor SDK supports."""
-
-ROBOT_OS_VERSION = "0.2.3"
-"""The `robot_os_version` it reports: the vendor SDK supports Robot OS 0.2.x from 0.2.3 on."""
+__all__ = ["ROBOT_MODEL", "ROBOT_OS_VERSION", "SIMULATOR", "SdkFirmware"]
 
 SIMULATOR = f"asimov-cli {__version__}"
 """What the `simulator` key names: the program that is simulating the robot."""
@@ -35,6 +33,7 @@ SIMULATOR = f"asimov-cli {__version__}"
 class SdkFirmware(ModeMachine):
     """RobotCommand in, through the same mode machine as the cloud protocol's commands."""
 
+    config: SimConfig
     commands: list[ReceivedCommand]
     undecodable: int
     events: EdgeEvents
@@ -50,14 +49,16 @@ class SdkFirmware(ModeMachine):
         """The answer to edge.getSystemInfo, as JSON (the module docstring says what)."""
         return json.dumps(
             {
-                "robot_model": ROBOT_MODEL,
-                "robot_os_version": ROBOT_OS_VERSION,
+                "robot_model": self.config.robot_model,
+                "robot_os_version": self.config.robot_os_version,
                 "simulated": True,
                 "simulator": SIMULATOR,
             }
         )
 
-    def _handle_robot_command(self, payload: bytes, received_us: int, path: str) -> ReceivedCommand:
+    def _handle_robot_command(
+        self, payload: bytes, received_us: int, path: str, sender: str = ""
+    ) -> ReceivedCommand:
         """Check, translate and apply one RobotCommand; every packet is recorded."""
         checked = sdk_wire.check_command(payload)
         cmd = checked.command
@@ -66,7 +67,7 @@ class SdkFirmware(ModeMachine):
         if cmd is None or checked.rejection:
             record = ReceivedCommand(
                 cmd, bytes(payload), received_us, False, f"rejected: {checked.rejection}",
-                self.reported_mode, path, checked.rejection, checked.eol,
+                self.reported_mode, path, checked.rejection, checked.eol, sender,
             )  # fmt: skip
             self.commands.append(record)
             return record
@@ -79,8 +80,9 @@ class SdkFirmware(ModeMachine):
         if applied and cmd.WhichOneof("command_data") == "policy" and sdk_wire.is_capped(cmd):
             note = "clamped to the firmware's velocity caps"
         record = ReceivedCommand(
-            cmd, bytes(payload), received_us, applied, note, self.reported_mode, path
-        )
+            cmd, bytes(payload), received_us, applied, note, self.reported_mode, path,
+            sender=sender,
+        )  # fmt: skip
         self.commands.append(record)
         if applied:
             self.telemetry.command_applied(cmd.sequence, received_us)

@@ -16,7 +16,8 @@ A `TrajectorySession` is MOVE/TRAJECTORY: it lives while packets keep coming.
 Each request replaces the schedule from the moment it arrives. A joint the
 request does not drive (the legs, for an `upper_only` one) holds the target it
 had; at the start of a session, its measured position. When no request has
-arrived for `SESSION_TIMEOUT_S` of link time the session has timed out.
+arrived for its timeout (`SimConfig.trajectory_timeout_s`, by default
+`SESSION_TIMEOUT_S`) of link time the session has timed out.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from asimov_cli.sim.gait import clamp_ankle
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 SESSION_TIMEOUT_S = 0.2
-"""Link seconds without a trajectory packet before the firmware auto-DAMPs (facts §3)."""
+"""Link seconds without a trajectory packet before the firmware auto-DAMPs (the cloud docs, facts
+§3; the vendor SDK says 2 s, the UDP lane's `TRAJECTORY_HOLD_S`)."""
 
 FIRST_UPPER_JOINT = 12
 
@@ -91,10 +93,14 @@ def _within_limits(values: Sequence[float]) -> list[float]:
 
 
 class TrajectorySession:
-    """MOVE/TRAJECTORY: the schedule being played and when its last packet arrived."""
+    """MOVE/TRAJECTORY: the schedule being played and when its last packet arrived.
 
-    def __init__(self, measured: Sequence[float]) -> None:
+    `timeout_s`: link seconds without a packet before the session has timed out.
+    """
+
+    def __init__(self, measured: Sequence[float], timeout_s: float = SESSION_TIMEOUT_S) -> None:
         self._hold = list(measured)
+        self.timeout_s = timeout_s
         self._schedule: Schedule | None = None
         self._started_s = 0.0
         self.last_packet_link_s = -math.inf
@@ -114,4 +120,4 @@ class TrajectorySession:
 
     def time_left(self, link_s: float) -> float:
         """Link seconds until the session times out (0 or less: it has)."""
-        return self.last_packet_link_s + SESSION_TIMEOUT_S - link_s
+        return self.last_packet_link_s + self.timeout_s - link_s
