@@ -17,28 +17,30 @@ RPC edge.getSystemInfo, and the attribute asimov.commands_track="1".
 `--manager [HOST:]PORT` also serves the robot's manager for the room: a client
 swaps a control or observe credential for the LiveKit URL, room and a token at
 `POST /api/livekit/token`, as with a real robot's manager.
+
+`--udp --state-host HOST` makes it an edge on the UDP lane (`sim_udp`): alone
+without LiveKit options, and in its room as well with them (hybrid).
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
-import sys
-from collections.abc import Callable, Coroutine
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from asimov_cli.commands import options
+from asimov_cli.commands import options, sim_udp
 from asimov_cli.commands.connection import sim_config
 from asimov_cli.commands.output import run_async, user_errors
 from asimov_cli.commands.sim_manager import ManagerPlan, manager_plan, serve_manager
+from asimov_cli.commands.sim_run import close_record, open_record, recorder, say, serve_until
 from asimov_cli.config import ConnectionFlags, ConnectionOptions, validate_connection
 from asimov_cli.session.errors import LinkError, UsageError
 
 if TYPE_CHECKING:
-    from asimov_cli.sim import ReceivedCommand, SimConfig
+    from asimov_cli.session.transport import RobotEndpoint
+    from asimov_cli.sim import SimConfig
 
 ROBOT = "Robot"
 MANAGER = "Manager"
@@ -165,8 +167,16 @@ def sim(
             rich_help_panel=MANAGER,
         ),
     ] = None,
+    udp: sim_udp.Udp = False,
+    bind: sim_udp.Bind = None,
+    state_host: sim_udp.StateHost = None,
+    udp_command_port: sim_udp.CommandPort = None,
+    udp_state_port: sim_udp.StatePort = None,
+    version_port: sim_udp.VersionPort = None,
+    os_version: sim_udp.OsVersion = None,
+    model: sim_udp.Model = None,
 ) -> None:
-    """Run the simulated robot in a LiveKit room until Ctrl-C."""
+    """Run the simulated robot in a LiveKit room, or on its UDP lane (--udp), until Ctrl-C."""
     with user_errors():
         parent = ctx.parent.params if ctx.parent is not None else {}
         if parent.get("sim"):
@@ -178,7 +188,7 @@ def sim(
                 "--identity before `sim` names the robot to talk to; "
                 "give the simulator its own with `asimov sim --identity`"
             )
-        for name in ("robot", "manager", "credential", "label"):
+        for name in ("robot", "manager", "credential", "label", "udp", "mode"):
             if parent.get(name):
                 raise UsageError(f"--{name} is for reaching a robot; `asimov sim` is one")
         if parent.get("replay"):
@@ -188,6 +198,14 @@ def sim(
                 "--record records a client's session; `asimov sim --record FILE` logs the "
                 "commands the simulated robot receives"
             )
+        lane = sim_udp.udp_lane(
+            udp=udp,
+            bind=bind,
+            state_host=state_host,
+            command_port=udp_command_port,
+            state_port=udp_state_port,
+            version_port=version_port,
+        )
         flags = ConnectionFlags(
             url=url or parent.get("url"),
             room=room or parent.get("room"),
@@ -197,8 +215,10 @@ def sim(
             profile=profile or parent.get("profile"),
             connect_timeout=connect_timeout or parent.get("connect_timeout"),
         )
-        resolved = options.build_connection_options(flags)
-        validate_connection(resolved)
+        livekit = lane is None or sim_udp.wants_livekit(flags)
+        resolved = options.build_connection_options(flags) if livekit else None
+        if resolved is not None:
+            validate_connection(resolved)
         from asimov_cli.model.modes import parse_mode  # protobuf: not for --help
 
         try:
@@ -206,13 +226,27 @@ def sim(
         except ValueError as error:
             raise UsageError(f"--start-mode: {error}") from None
         explicit = (
+            *(sim_udp.UDP_SETTINGS if lane is not None else ()),
             f"seed={seed}",
             f"time_scale={time_scale}",
             f"start_mode={start_mode}",
             f"armed={start_mode.strip().upper() != 'DAMP'}",
             *_protocol_setting(protocol, parent.get("protocol")),
+            *_identity_settings(model, os_version),
         )
         config = sim_config((*explicit, *(settings or ())))
+        if lane is not None:
+            sim_udp.check_sdk(config)
+        if resolved is None:
+            assert lane is not None
+            manager_options = (manager, control_credential, observe_credential, token_ttl)
+            if any(value is not None for value in manager_options):
+                raise UsageError(
+                    "--manager serves the robot's LiveKit room: give --udp the LiveKit "
+                    "options too (--url with --api-key and --api-secret)"
+                )
+            run_async(sim_udp.serve_udp_edge(lane, config, record, duration))
+            return
         assert resolved.url is not None  # validate_connection checked it
         plan = manager_plan(
             manager,
@@ -223,7 +257,16 @@ def sim(
             observe=observe_credential,
             token_ttl=token_ttl,
         )
-    run_async(_serve(resolved, identity, config, record, duration, plan))
+    run_async(_serve(resolved, identity, config, record, duration, plan, lane))
+
+
+def _identity_settings(model: str | None, os_version: str | None) -> tuple[str, ...]:
+    """`robot_model=...` and `robot_os_version=...` for SimConfig from `--model`, `--os-version`."""
+    given = (("--model", "robot_model", model), ("--os-version", "robot_os_version", os_version))
+    for flag, _, value in given:
+        if value is not None and (not value or len(value) > 256 or not value.isprintable()):
+            raise UsageError(f"{flag} must be printable text of 1 to 256 characters")
+    return tuple(f"{key}={value}" for _, key, value in given if value is not None)
 
 
 def _protocol_setting(own: str | None, root: object) -> tuple[str, ...]:
@@ -245,16 +288,19 @@ async def _serve(
     record: Path | None,
     duration: float | None,
     plan: ManagerPlan | None = None,
+    lane: sim_udp.UdpLane | None = None,
 ) -> None:
     async with contextlib.AsyncExitStack() as stack:
+        # Listening before the robot joins: a port in use fails before anything is sent.
+        if lane is not None:
+            await stack.enter_async_context(sim_udp.serve_version(lane, config))
         if plan is not None:
             from asimov_cli.transports.livekit_token import read_claims
 
-            # Listening before the robot joins: a port in use fails before anything is sent.
             room = conn.room if not conn.token else read_claims(conn.token).room
             assert conn.url is not None and room
             await stack.enter_async_context(serve_manager(plan, sfu_url=conn.url, room=room))
-        await _serve_robot(conn, identity, config, record, duration)
+        await _serve_robot(conn, identity, config, record, duration, lane)
 
 
 async def _serve_robot(
@@ -263,8 +309,10 @@ async def _serve_robot(
     config: SimConfig,
     record: Path | None,
     duration: float | None,
+    lane: sim_udp.UdpLane | None = None,
 ) -> None:
     from asimov_cli.sim import SimRobot, SimRunner
+    from asimov_cli.transports.edge_lanes import BothLanes
     from asimov_cli.transports.livekit import LiveKitRobotEndpoint, mint_token
     from asimov_cli.wire.protocols import COMMANDS_TRACK_ATTRIBUTE, WireProtocol
 
@@ -279,7 +327,7 @@ async def _serve_robot(
             conn.api_key, conn.api_secret, conn.room, identity, robot=True, attributes=attributes
         )
     robot = SimRobot(config)
-    endpoint = LiveKitRobotEndpoint(
+    room = LiveKitRobotEndpoint(
         conn.url,
         token,
         connect_timeout=conn.connect_timeout,
@@ -287,82 +335,50 @@ async def _serve_robot(
         commands_track=commands_track,
         system_info=robot.system_info if sdk else None,
     )
-    sink = _open_record(record)
-    runner = SimRunner(robot, endpoint, on_received=_recorder(sink))
+    udp = None if lane is None else sim_udp.udp_endpoint(lane)
+    endpoint: RobotEndpoint = room
+    if udp is not None:
+        endpoint = BothLanes(udp, room, room_every=sim_udp.room_every(config))
+    sink = open_record(record)
+    runner = SimRunner(robot, endpoint, on_received=recorder(sink))
     joined = False
     try:
         async with runner:
             joined = True
-            print(
-                f"asimov sim: robot {endpoint.identity} in room {endpoint.room_name} at {conn.url}"
+            if lane is not None and udp is not None:
+                say(sim_udp.udp_line(lane, udp, config))
+            say(
+                f"asimov sim: robot {room.identity} in room {room.room_name} at {conn.url}"
                 f" (seed {config.seed}, {config.start_mode}, time scale {config.time_scale:g})"
-                f" speaking the {_speaks(config)}; Ctrl-C to leave",
-                file=sys.stderr,
-                flush=True,
+                f" speaking the {_speaks(config, both=udp is not None)}; Ctrl-C to leave"
             )
-            await _serve_until(duration, endpoint.lost.wait(), runner.wait_stopped())
-            if endpoint.lost.is_set():
+            await serve_until(duration, room.lost.wait(), runner.wait_stopped())
+            if room.lost.is_set():
                 raise LinkError(
-                    f"robot {endpoint.identity} was disconnected from room {endpoint.room_name} "
-                    f"({endpoint.lost_reason})"
+                    f"robot {room.identity} was disconnected from room {room.room_name} "
+                    f"({room.lost_reason})"
                 )
             if runner.failure is not None:
                 raise LinkError(f"the simulated robot stopped: {runner.failure}")
     finally:
-        if sink is not None and sink is not sys.stdout:
-            sink.close()
+        close_record(sink)
         if joined:
-            print(
+            lanes = "" if udp is None else f"; {sim_udp.udp_left_line(udp)}"
+            say(
                 f"asimov sim: left after {len(robot.commands)} commands, "
-                f"{runner.frames_pushed} frames sent, {runner.frames_refused} refused by the link",
-                file=sys.stderr,
-                flush=True,
+                f"{runner.frames_pushed} frames sent, {runner.frames_refused} refused by the link"
+                f"{lanes}"
             )
 
 
-def _speaks(config: SimConfig) -> str:
-    """Which protocol the robot speaks, for its start-up line."""
+def _speaks(config: SimConfig, *, both: bool = False) -> str:
+    """Which protocol the robot speaks, for its start-up line (`both`: on UDP too)."""
     from asimov_cli.wire.protocols import WireProtocol
 
     if config.protocol is WireProtocol.CLOUD:
         return "cloud protocol (CloudCommand in, EdgeTelemetry on `telemetry`, events on `system`)"
     track = " and the lossy `commands` track" if config.commands_track else ""
     return (
-        f"sdk protocol (RobotCommand in on `commands`{track}, RobotState out on `state`, "
-        f"protocol_version {config.protocol_version})"
+        f"sdk protocol (RobotCommand in on `commands`{track}, RobotState out on `state`"
+        f"{' at 10 Hz' if both else ''}, protocol_version {config.protocol_version})"
     )
-
-
-async def _serve_until(duration: float | None, *events: Coroutine[Any, Any, object]) -> None:
-    """Wait for the first of: `duration` seconds (None: forever), or any of `events`."""
-    import asyncio  # here, not at the top: `asimov --help` never needs it
-
-    waits = [asyncio.ensure_future(event) for event in events]
-    if duration is not None:
-        waits.append(asyncio.ensure_future(asyncio.sleep(duration)))
-    try:
-        await asyncio.wait(waits, return_when=asyncio.FIRST_COMPLETED)
-    finally:
-        for wait in waits:
-            wait.cancel()
-        await asyncio.gather(*waits, return_exceptions=True)
-
-
-def _open_record(path: Path | None) -> IO[str] | None:
-    if path is None:
-        return None
-    if str(path) == "-":
-        return sys.stdout
-    try:
-        return path.open("a", encoding="utf-8")
-    except OSError as error:
-        raise UsageError(f"cannot write --record {path}: {error.strerror}") from None
-
-
-def _recorder(sink: IO[str] | None) -> Callable[[ReceivedCommand], None] | None:
-    return None if sink is None else lambda received: _write_record(sink, received)
-
-
-def _write_record(sink: IO[str], received: ReceivedCommand) -> None:
-    sink.write(json.dumps(received.as_record(), separators=(",", ":")) + "\n")
-    sink.flush()
