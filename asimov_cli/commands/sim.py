@@ -232,7 +232,7 @@ def sim(
             f"start_mode={start_mode}",
             f"armed={start_mode.strip().upper() != 'DAMP'}",
             *_protocol_setting(protocol, parent.get("protocol")),
-            *_identity_settings(model, os_version),
+            *sim_udp.identity_settings(model, os_version),
         )
         config = sim_config((*explicit, *(settings or ())))
         if lane is not None:
@@ -258,15 +258,6 @@ def sim(
             token_ttl=token_ttl,
         )
     run_async(_serve(resolved, identity, config, record, duration, plan, lane))
-
-
-def _identity_settings(model: str | None, os_version: str | None) -> tuple[str, ...]:
-    """`robot_model=...` and `robot_os_version=...` for SimConfig from `--model`, `--os-version`."""
-    given = (("--model", "robot_model", model), ("--os-version", "robot_os_version", os_version))
-    for flag, _, value in given:
-        if value is not None and (not value or len(value) > 256 or not value.isprintable()):
-            raise UsageError(f"{flag} must be printable text of 1 to 256 characters")
-    return tuple(f"{key}={value}" for _, key, value in given if value is not None)
 
 
 def _protocol_setting(own: str | None, root: object) -> tuple[str, ...]:

@@ -205,6 +205,15 @@ def _port(flag: str, value: int | None, default: int) -> int:
     return value
 
 
+def identity_settings(model: str | None, os_version: str | None) -> tuple[str, ...]:
+    """`robot_model=...` and `robot_os_version=...` for SimConfig from `--model`, `--os-version`."""
+    given = (("--model", "robot_model", model), ("--os-version", "robot_os_version", os_version))
+    for flag, _, value in given:
+        if value is not None and (not value or len(value) > 256 or not value.isprintable()):
+            raise UsageError(f"{flag} must be printable text of 1 to 256 characters")
+    return tuple(f"{key}={value}" for _, key, value in given if value is not None)
+
+
 def wants_livekit(flags: ConnectionFlags, env: Mapping[str, str] | None = None) -> bool:
     """True when LiveKit options are given (flags, or their environment): the room lane too."""
     env = os.environ if env is None else env

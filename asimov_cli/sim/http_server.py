@@ -13,6 +13,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 from collections.abc import Awaitable, Callable
+from types import TracebackType
+from typing import Self
 
 from asimov_cli.sim import manager_http as http
 
@@ -27,11 +29,12 @@ class OneRequestServer:
     """Listens on `host:port` and answers each connection once with `serve`.
 
     A connection that has not had its answer within `timeout_s` is dropped.
-    `start` listens, `close` stops listening and ends every connection still open.
+    `start` listens, `close` (or leaving `async with`) stops listening and ends
+    every connection still open. A server of one endpoint subclasses it.
     """
 
     def __init__(self, serve: Serve, *, timeout_s: float) -> None:
-        self._serve = serve
+        self._answer_one = serve
         self.timeout_s = timeout_s
         self._server: asyncio.Server | None = None
         self._connections: set[asyncio.Task[None]] = set()
@@ -65,13 +68,24 @@ class OneRequestServer:
             await self._server.wait_closed()
             self._server = None
 
+    async def __aenter__(self) -> Self:
+        return self
+
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        await self.close()
+
     async def _connection(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         task = asyncio.current_task()
         assert task is not None
         self._connections.add(task)
         try:
             async with asyncio.timeout(self.timeout_s):
-                answer, unread = await self._serve(reader, writer)
+                answer, unread = await self._answer_one(reader, writer)
                 writer.write(answer)
                 await writer.drain()
                 if unread:

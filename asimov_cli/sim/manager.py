@@ -37,7 +37,6 @@ import re
 import secrets
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from types import TracebackType
 from typing import Literal, Protocol
 from urllib.parse import urlsplit, urlunsplit
 
@@ -137,7 +136,7 @@ class Answer:
     headers: dict[str, str] = field(default_factory=dict)
 
 
-class SimManager:
+class SimManager(OneRequestServer):
     """The token endpoint of one room, served on `host:port` while the block runs.
 
     `url` is the loopback SFU URL it answers, `room` the room, `minted` how many
@@ -158,32 +157,8 @@ class SimManager:
         self._credentials = tuple(credentials)
         self._mint = mint
         self._log = log
-        self._http = OneRequestServer(self._serve, timeout_s=REQUEST_TIMEOUT_S)
+        super().__init__(self._serve, timeout_s=REQUEST_TIMEOUT_S)
         self.minted = 0
-
-    async def start(self, host: str, port: int) -> tuple[str, int]:
-        """Listen on `host:port` (port 0: any free one); the address really bound."""
-        return await self._http.start(host, port)
-
-    @property
-    def address(self) -> tuple[str, int]:
-        """The (host, port) listened on; RuntimeError before `start`."""
-        return self._http.address
-
-    async def close(self) -> None:
-        """Stop listening and end every connection still open."""
-        await self._http.close()
-
-    async def __aenter__(self) -> SimManager:
-        return self
-
-    async def __aexit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        await self.close()
 
     def answer(self, method: str, path: str, authorization: str | None, body: bytes) -> Answer:
         """The answer to one request whose body was read (the rules in the module docstring)."""

@@ -27,26 +27,16 @@ REQUEST_TIMEOUT_S = 5.0
 """How long one connection may take to send its request before it is dropped."""
 
 
-class VersionEndpoint:
-    """Answers `GET /api/version` with `model` and `os_version`; `asked` counts the answers."""
+class VersionEndpoint(OneRequestServer):
+    """Answers `GET /api/version` with `model` and `os_version`; `asked` counts the answers.
+
+    `start(host, port)` listens (OSError if it cannot), `close` stops.
+    """
 
     def __init__(self, model: str, os_version: str) -> None:
         self.body = {"robot_model": model, "robot_os_version": os_version}
         self.asked = 0
-        self._http = OneRequestServer(self._serve, timeout_s=REQUEST_TIMEOUT_S)
-
-    async def start(self, host: str, port: int) -> tuple[str, int]:
-        """Listen on `host:port` (port 0: any free one); the address really bound; OSError."""
-        return await self._http.start(host, port)
-
-    @property
-    def address(self) -> tuple[str, int]:
-        """The (host, port) listened on; RuntimeError before `start`."""
-        return self._http.address
-
-    async def close(self) -> None:
-        """Stop listening and end every connection still open."""
-        await self._http.close()
+        super().__init__(self._serve, timeout_s=REQUEST_TIMEOUT_S)
 
     async def _serve(
         self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
