@@ -112,7 +112,8 @@ def sim(
             "--record",
             metavar="FILE",
             help="Append every command received, decoded, as one JSON line (- for stdout); "
-            "sdk: with its mode, control, version, epoch, sequence, arm, path and any rejection.",
+            "sdk: with its mode, control, version, epoch, sequence, arm, path, any rejection "
+            "and, on the UDP lane, the sender's address.",
             rich_help_panel=ROBOT,
         ),
     ] = None,

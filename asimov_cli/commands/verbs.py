@@ -87,7 +87,11 @@ VERBS: tuple[Verb, ...] = (
         _PACKAGE + "record",
         "Record the robot's telemetry and system events to an MCAP file until Ctrl-C.",
     ),
-    Verb("sim", _PACKAGE + "sim", "Run the simulated robot in a LiveKit room until Ctrl-C."),
+    Verb(
+        "sim",
+        _PACKAGE + "sim",
+        "Run the simulated robot in a LiveKit room, or on its UDP lane (--udp), until Ctrl-C.",
+    ),
     Verb(
         "robots",
         _PACKAGE + "robots",
