@@ -1,8 +1,9 @@
 """What comes in from the robot: the receiving half of `RobotSession` (its base class).
 
 The transport delivers here (the `TransportSink` methods): telemetry and
-events are decoded in the robot's protocol (`sdk.StateWatch` drops duplicate
-and reordered RobotStates and spots firmware restarts), shown to the taps,
+events are decoded in the robot's protocol (a RobotState whose joint arrays
+are not 25 long counts as undecodable; `sdk.StateWatch` drops duplicate and
+reordered RobotStates and spots firmware restarts), shown to the taps,
 kept (`latest`) and fanned out to every reader of `telemetry()` and
 `events()`. What must end a running motion (a stop notice, an interrupted or
 lost link, a failed tap, a firmware restart) raises the alarm that
@@ -83,6 +84,10 @@ class SessionInbound:
     def _on_state(self, payload: bytes, received_us: int) -> None:
         state = robot_io.decode_state(payload, self.telemetry_stats)
         if state is None:
+            return
+        problem = sdk.joint_count_problem(state)
+        if problem:
+            self.telemetry_stats.reject(problem)
             return
         restarts = self.state_watch.restarts
         if not self.state_watch.admit(state):

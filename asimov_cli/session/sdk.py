@@ -1,5 +1,7 @@
 """What the session does differently for a robot that speaks the SDK protocol.
 
+- `joint_count_problem` says why a RobotState cannot be one of this robot's
+  (joint arrays that are not 25 long): the session drops it as undecodable.
 - `StateWatch` applies the vendor SDK's rules to successive RobotStates: a
   duplicate or reordered frame is dropped; a state sequence that falls back by
   more than 1000, a firmware clock that goes back more than 1 s, or a new
@@ -19,6 +21,7 @@ from dataclasses import dataclass
 
 from asimov_cli.model.joints import (
     ANKLE_PAIRS,
+    JOINT_COUNT,
     JOINT_NAMES,
     check_named_positions,
     firmware_space,
@@ -49,6 +52,21 @@ class VersionSkew(NotReached):
 
 class RobotRestarted(LinkError):
     """The robot's firmware restarted during a motion: held motion is released."""
+
+
+def joint_count_problem(state: io.RobotState) -> str:
+    """Why `state` is not a frame of this robot's 25 joints, or "" when it is.
+
+    `joint_pos` must hold 25 values; `joint_vel`, `joint_current` and
+    `joint_temp` hold 25 or none (a firmware that does not report them).
+    """
+    if len(state.joint_pos) != JOINT_COUNT:
+        return f"RobotState with {len(state.joint_pos)} joint positions, expected {JOINT_COUNT}"
+    for name in ("joint_vel", "joint_current", "joint_temp"):
+        count = len(getattr(state, name))
+        if count not in (0, JOINT_COUNT):
+            return f"RobotState with {count} values in {name}, expected {JOINT_COUNT}"
+    return ""
 
 
 @dataclass

@@ -273,6 +273,12 @@ class DecodeStats:
         """Payloads that were dropped (empty or malformed)."""
         return self.empty + self.malformed
 
+    def reject(self, reason: str) -> None:
+        """Count a payload already counted `ok` as malformed: it parsed, but cannot be used."""
+        self.ok -= 1
+        self.malformed += 1
+        self.last_error = reason
+
 
 def parse_into(message: Message, payload: bytes, stats: DecodeStats) -> bool:
     """Parse `payload` into `message`; False (and a count in `stats`) when it cannot be read."""

@@ -311,3 +311,31 @@ async def test_a_dropped_state_is_still_tapped_as_it_crossed_the_link() -> None:
         assert session.state_watch.dropped == 1
     first = FIRST_STATE_SEQUENCE
     assert taps.sequences == [first, first, first + 1]  # a recording keeps the duplicate
+
+
+# ------------------------------------------------------------- joint counts
+@pytest.mark.parametrize(
+    ("fields", "error"),
+    [
+        ({"joint_pos": [0.0] * 24}, "RobotState with 24 joint positions, expected 25"),
+        ({"joint_pos": []}, "RobotState with 0 joint positions, expected 25"),
+        ({"joint_pos": [0.0] * 26}, "RobotState with 26 joint positions, expected 25"),
+        ({"joint_temp": [40.0] * 12}, "RobotState with 12 values in joint_temp, expected 25"),
+        ({"joint_vel": [0.0] * 24}, "RobotState with 24 values in joint_vel, expected 25"),
+    ],
+    ids=["24 joints", "no joints", "26 joints", "12 temperatures", "24 velocities"],
+)
+async def test_a_state_with_a_wrong_joint_count_is_dropped_as_undecodable(
+    fields: dict[str, Any], error: str
+) -> None:
+    taps = _Taps()
+    async with sdk_robot(taps=[taps]) as (session, robot, _):
+        await feed(session, robot)
+        await feed(session, robot, **fields)
+        stats = session.telemetry_stats
+        assert (stats.ok, stats.malformed, stats.last_error) == (1, 1, error)
+        assert session.latest is not None and session.latest.sequence == FIRST_STATE_SEQUENCE
+        await feed(session, robot, joint_temp=[40.0] * 25, joint_vel=[0.0] * 25)
+        assert session.latest.sequence == FIRST_STATE_SEQUENCE + 2
+    # Not for the views nor the recording: it is not a state of this robot.
+    assert taps.sequences == [FIRST_STATE_SEQUENCE, FIRST_STATE_SEQUENCE + 2]
