@@ -44,10 +44,26 @@ class RobotLeft(LinkError):
     """The robot left the room and did not come back."""
 
 
+class RobotUnreachable(LinkError):
+    """The robot's version endpoint did not answer: no connection, no answer in time, not 200."""
+
+    exit_code = 3
+
+
+class LaneBusy(LinkError):
+    """Another process on this machine holds the port a lane receives on (UDP state)."""
+
+    exit_code = 3
+
+
 class NotReached(AsimovError):
     """A state the command waited for was never reported (e.g. a mode)."""
 
     exit_code = 3
+
+
+class UnsupportedRobot(NotReached):
+    """The robot's version answer is malformed, too long, or names a robot asimov refuses."""
 
 
 class Cancelled(AsimovError):
