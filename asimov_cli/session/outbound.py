@@ -99,15 +99,20 @@ class SessionOutbound(SessionInbound):
         The command copies `firmware_epoch_id` from the latest RobotState, so it
         waits for the first (up to `lost_after`) when none has come yet; it is
         refused (VersionSkew, exit 3) while the robot reports a protocol version
-        other than ours, unless the session allows skew.
+        other than ours, unless the session allows skew. A link that receives no
+        state (`transport.receives_state` False) sends epoch 0 at once, which the
+        robot accepts: there is no state to wait for or check.
         """
-        state = self.state_watch.latest
-        if state is None:
-            await self.wait_for_telemetry(self.lost_after)
+        epoch = 0
+        if self.transport.receives_state:
             state = self.state_watch.latest
-            assert state is not None
-        sdk.check_version(state, self.allow_version_skew)
-        command = self._robot_encoder.command(wire_body, state.firmware_epoch_id)
+            if state is None:
+                await self.wait_for_telemetry(self.lost_after)
+                state = self.state_watch.latest
+                assert state is not None
+            sdk.check_version(state, self.allow_version_skew)
+            epoch = state.firmware_epoch_id
+        command = self._robot_encoder.command(wire_body, epoch)
         payload = command.SerializeToString()
         if self.transport.commands_track and sdk.streamed(body):
             await self.transport.send_command(payload, lossy=True)

@@ -99,6 +99,15 @@ class Transport(abc.ABC):
         """True when the robot takes streamed setpoints on the lossy `commands` data track."""
         return False
 
+    @property
+    def receives_state(self) -> bool:
+        """False for a link that only sends (a UDP `asimov stop` beside a running receiver).
+
+        Without state an SDK command carries `firmware_epoch_id` 0, which the
+        robot accepts, and no state is waited for.
+        """
+        return True
+
     async def system_info(self) -> str | None:
         """The robot's answer to the RPC `edge.getSystemInfo` (raw text), None without RPC.
 
