@@ -30,6 +30,9 @@ CORE_MODULES = [
     "asimov_cli.sim",
     "asimov_cli.sim.manager",
     "asimov_cli.transports.inprocess",
+    "asimov_cli.transports.robot_version",
+    "asimov_cli.transports.udp",
+    "asimov_cli.transports.hybrid",
     "asimov_cli.config",
     "asimov_cli.access.store",
 ]
