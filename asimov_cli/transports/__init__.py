@@ -1,1 +1,1 @@
-"""Transport implementations: in-process (the built-in simulator) and LiveKit."""
+"""Transport implementations: in-process (the simulator), a recording, UDP, hybrid, LiveKit."""
