@@ -155,7 +155,10 @@ async def _udp_lane(options: ConnectionOptions) -> Transport:
         return udp
     from asimov_cli.transports.hybrid import HybridTransport
 
-    return HybridTransport(udp, await _through_manager(options, room_only=True))
+    async def sign_in() -> Transport:  # once UDP is open: the version gate comes first
+        return await _through_manager(options, room_only=True)
+
+    return HybridTransport(udp, sign_in=sign_in)
 
 
 async def _through_manager(options: ConnectionOptions, *, room_only: bool = False) -> Transport:

@@ -1,9 +1,12 @@
 """The hybrid lane: driving over UDP, the robot's LiveKit room beside it for media and notices.
 
     transport = HybridTransport(UdpTransport("10.0.0.5"), LiveKitTransport(url, token))
+    transport = HybridTransport(UdpTransport("10.0.0.5"), sign_in=through_the_manager)
 
 Commands and state go over UDP (its version gate, its sockets, its first
-state), which opens first; then the room. A room that cannot be joined closes
+state), which opens first; then the room (with `sign_in`, only then is it
+asked for: a manager is not asked for a token before the robot's version
+was read). A room that cannot be joined closes
 UDP again and its error ends the command. Once both are open the lanes fail
 apart: the room's state frames are not read (UDP's are; they are counted in
 `room_telemetry_dropped`), and a room that is lost or drops out only logs a
@@ -20,6 +23,7 @@ tells what the room allows (the speaker needs control).
 from __future__ import annotations
 
 import logging
+from collections.abc import Awaitable, Callable
 
 from asimov_cli.model.text import escape_control
 from asimov_cli.session.errors import LinkError
@@ -33,9 +37,18 @@ log = logging.getLogger(__name__)
 class HybridTransport(Transport):
     """UDP for commands and state, `room` (a LiveKit transport) for media, notices and RPC."""
 
-    def __init__(self, udp: UdpTransport, room: Transport) -> None:
+    def __init__(
+        self,
+        udp: UdpTransport,
+        room: Transport | None = None,
+        *,
+        sign_in: Callable[[], Awaitable[Transport]] | None = None,
+    ) -> None:
+        if (room is None) == (sign_in is None):
+            raise ValueError("give the room, or how to sign in to it")
         self.udp = udp
-        self.room = room
+        self._room = room
+        self._sign_in = sign_in
         self.room_lost = False
         self.room_interruptions = 0
         self.room_telemetry_dropped = 0
@@ -44,15 +57,26 @@ class HybridTransport(Transport):
         """Open UDP (gate, sockets, first state), then the room; a failed room closes UDP."""
         await self.udp.open(sink)
         try:
-            await self.room.open(_RoomSink(self, sink))
+            if self._room is None:
+                assert self._sign_in is not None
+                self._room = await self._sign_in()
+            await self._room.open(_RoomSink(self, sink))
         except BaseException:
             await self.udp.close()
             raise
 
+    @property
+    def room(self) -> Transport:
+        """The room's transport (once signed in)."""
+        if self._room is None:
+            raise LinkError("the robot's room is not joined yet")
+        return self._room
+
     async def close(self) -> None:
         """Close the room, then UDP; safe to call twice and after a failed open."""
         try:
-            await self.room.close()
+            if self._room is not None:
+                await self._room.close()
         finally:
             await self.udp.close()
 
@@ -95,11 +119,13 @@ class HybridTransport(Transport):
 
     @property
     def description(self) -> str:
-        return f"robot at {self.udp.host} over UDP, with {self.room.description} for media"
+        room = self._room.description if self._room is not None else "its room"
+        return f"robot at {self.udp.host} over UDP, with {room} for media"
 
     def metadata(self) -> dict[str, str]:
         """UDP's facts, and the room's under `room_` (its `source` as `room_source`)."""
-        about = {f"room_{key}": value for key, value in self.room.metadata().items()}
+        room = self._room.metadata() if self._room is not None else {}
+        about = {f"room_{key}": value for key, value in room.items()}
         about.update(self.udp.metadata())
         about["source"] = "hybrid"
         return about
@@ -111,7 +137,7 @@ class HybridTransport(Transport):
     @property
     def room_watch_only(self) -> bool:
         """True when the room's credential may only watch (no speaker, no RPC, no notices)."""
-        return self.room.watch_only
+        return self._room is not None and self._room.watch_only
 
     @property
     def protocol(self) -> WireProtocol:

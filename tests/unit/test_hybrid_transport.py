@@ -17,7 +17,7 @@ import pytest
 from test_udp_transport import feeding, port_is_free, transport_for
 from udp_edge import FIRST_STATE_SEQUENCE, HOST, FakeEdge, running_edge, until
 
-from asimov_cli.session.errors import LinkError
+from asimov_cli.session.errors import LinkError, UnsupportedRobot
 from asimov_cli.session.notices import STOP_TOPIC, stop_notice
 from asimov_cli.session.session import RobotSession
 from asimov_cli.session.transport import Transport, TransportSink
@@ -196,3 +196,25 @@ async def test_udp_opens_first_so_a_busy_state_port_never_joins_the_room() -> No
             with pytest.raises(LinkError, match="held by another process"):
                 await RobotSession(transport).__aenter__()
         assert link.sink is None  # the room was never opened
+
+
+async def test_signing_in_waits_for_udp_so_a_refused_gate_never_asks_the_manager() -> None:
+    asked: list[bool] = []
+    link = InProcessLink(WireProtocol.SDK)
+
+    async def sign_in() -> Transport:
+        asked.append(transport.udp.version is not None)  # the gate read the version first
+        return link.client
+
+    async with running_edge() as edge, feeding(edge):
+        transport = HybridTransport(transport_for(edge), sign_in=sign_in)
+        assert transport.description.endswith("with its room for media")
+        async with RobotSession(transport):
+            assert asked == [True]
+            assert transport.room is link.client
+    other = b'{"robot_model": "asimov_2", "robot_os_version": "0.2.5"}'
+    async with running_edge(other) as edge:
+        transport = HybridTransport(transport_for(edge), sign_in=sign_in)
+        with pytest.raises(UnsupportedRobot, match="asimov_2"):
+            await RobotSession(transport).__aenter__()
+    assert asked == [True]  # the manager was not asked for the refused robot
