@@ -139,7 +139,9 @@ async def measure(
                         detail = Undecodable(session.telemetry_stats, "telemetry").detail()
                         raise NotReached(f"no telemetry within {first_timeout_s:g} s{detail}")
                 else:
-                    wait_s = next_refresh - now
+                    # Nothing to redraw (--json, not a terminal): wake for frames and the
+                    # end only. A refresh time left in the past would make this a busy loop.
+                    wait_s = next_refresh - now if view.refreshes else REFRESH_S
                     if deadline is not None:
                         wait_s = min(wait_s, deadline - now)
                 frame = await frames.within(wait_s)

@@ -174,3 +174,30 @@ async def test_cancelling_shows_the_summary_so_far() -> None:
             await task
     (summary,) = view.finals
     assert summary["frames"] == 5
+
+
+async def test_a_window_with_nothing_to_redraw_waits_for_frames(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # --json or not a terminal: after the first second a refresh time in the past made
+    # every wait a zero timeout, a busy loop (a core's worth of CPU at any rate).
+    from asimov_cli.commands.follow import TimedReads
+
+    waits: list[float] = []
+    within = TimedReads.within
+
+    async def counted(self: TimedReads[Any], timeout: float | None) -> Any:
+        waits.append(timeout or 0.0)
+        return await within(self, timeout)
+
+    monkeypatch.setattr(TimedReads, "within", counted)
+    start = now_us()
+    frames = [(payload(i + 1), start + i * 10_000) for i in range(10)]
+    source = FakeSource(frames, recording=False, ending="silent")
+    view = FakeView()
+    view.refreshes = False
+    async with RobotSession(source) as session:
+        await measure(session, 1.5, 2.0, view)  # type: ignore[arg-type]
+    (summary,) = view.finals
+    assert summary["frames"] == 10
+    assert len(waits) < 30, f"{len(waits)} waits: a busy loop"
