@@ -161,14 +161,16 @@ class TimedReads(Generic[T]):
             await asyncio.wait({self._pending})
         await self._stream.aclose()
 
-    async def within(self, timeout: float) -> T | None:
+    async def within(self, timeout: float | None) -> T | None:
         """The next item, or None when none came within `timeout` s or the stream `ended`.
 
-        The stream's own errors (a lost link) are raised.
+        `timeout` None waits as long as it takes. The stream's own errors (a lost link)
+        are raised.
         """
         if self._pending is None:
             self._pending = asyncio.ensure_future(anext(self._stream))
-        done, _ = await asyncio.wait({self._pending}, timeout=max(0.0, timeout))
+        wait_s = None if timeout is None else max(0.0, timeout)
+        done, _ = await asyncio.wait({self._pending}, timeout=wait_s)
         if not done:
             return None
         finished, self._pending = self._pending, None

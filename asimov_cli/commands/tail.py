@@ -1,10 +1,14 @@
 """`asimov tail telemetry|events`: follow the robot's streams, for people or for jq.
 
 Human view: one compact line per frame or event on stdout, after a note on
-stderr naming the robot's protocol. `--json`: one JSON object per line
-(NDJSON, flushed per line), the wire's field names and enum names, plus
-`protocol` (cloud or sdk) and `received_us` (when this machine received it,
-µs since the epoch). A cloud robot's frames are EdgeTelemetry; an SDK robot's
+stderr naming the robot's protocol; telemetry faster than 10 Hz (a robot on
+the UDP lane sends 200 Hz) is shown about 10 lines a second, the newest frame
+each time, with a one-time note on stderr (`tail_pace`). `--every N` prints
+every Nth frame instead, in either view. `--json`: one JSON object per line
+(NDJSON, flushed per line), every frame unless `--every`, the wire's field
+names and enum names, plus `protocol` (cloud or sdk) and `received_us` (when
+this machine received it, µs since the epoch). `--count` counts the lines
+printed. A cloud robot's frames are EdgeTelemetry; an SDK robot's
 are RobotState, with that message's names (base_quat, battery, ...). An SDK
 robot has no system events: `tail events` says so and ends (exit 3).
 """
@@ -32,6 +36,7 @@ from asimov_cli.config import ConnectionOptions
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
+    from asimov_cli.commands.tail_pace import Pacing
     from asimov_cli.model.state import EventFrame, TelemetryFrame
     from asimov_cli.session.session import RobotSession
 
@@ -74,6 +79,26 @@ Json = Annotated[bool, typer.Option("--json", help="One JSON object per line (ND
 Count = Annotated[
     int | None, typer.Option("--count", "-n", min=1, metavar="N", help="Stop after N lines.")
 ]
+TelemetryCount = Annotated[
+    int | None,
+    typer.Option(
+        "--count",
+        "-n",
+        min=1,
+        metavar="N",
+        help="Stop after N printed lines (frames left out by pacing or --every do not count).",
+    ),
+]
+Every = Annotated[
+    int | None,
+    typer.Option(
+        "--every",
+        min=1,
+        metavar="N",
+        help="Print the first frame and every Nth after it (with --json too), instead of "
+        "about 10 lines a second; --every 1 prints every frame.",
+    ),
+]
 Once = Annotated[bool, typer.Option("--once", help="Print one line and exit (= --count 1).")]
 Timeout = Annotated[
     float,
@@ -113,8 +138,9 @@ def register(app: typer.Typer) -> None:
 def telemetry(
     ctx: typer.Context,
     as_json: Json = False,
-    count: Count = None,
+    count: TelemetryCount = None,
     once: Once = False,
+    every: Every = None,
     field: TelemetryField = None,
     timeout: Timeout = 10.0,
     gap_timeout: Annotated[
@@ -128,7 +154,13 @@ def telemetry(
         ),
     ] = 30.0,
 ) -> None:
-    """Follow telemetry (10 Hz): sequence, mode, firmware age, hottest motor, tilt, alerts.
+    """Follow telemetry: sequence, mode, firmware age or battery, hottest motor, tilt, alerts.
+
+    Frames come at 10 Hz over LiveKit, 200 Hz over UDP. Lines are printed
+    about 10 a second, the newest frame each time (a one-time note on stderr
+    says so when frames are left out), or the first and every Nth frame with
+    --every N. --json prints every frame (every Nth with --every). --count
+    counts the lines printed.
 
     When frames stop for 2 s (the link is lost) a warning goes to stderr and the
     tail keeps waiting: a restarted robot is picked up again by itself. After
@@ -137,11 +169,14 @@ def telemetry(
     with user_errors():
         limit = _limit(count, once)
         fields = _fields(field, telemetry_fields(), "telemetry")
+    from asimov_cli.commands.tail_pace import telemetry_pacing
     from asimov_cli.commands.tail_view import TelemetryView
 
     options = connection_options(ctx)
-    emit = _emitter(lambda: _telemetry_dict(fields), TelemetryView().line, as_json, bool(fields))
-    run_motion(_follow_telemetry(options, emit, limit, timeout, gap_timeout, as_json))
+    view = TelemetryView()
+    emit = _emitter(lambda: _telemetry_dict(fields), view.line, as_json, bool(fields))
+    pacing = telemetry_pacing(every, as_json, view.observe)
+    run_motion(_follow_telemetry(options, emit, limit, timeout, gap_timeout, as_json, pacing))
 
 
 def events(
@@ -204,12 +239,13 @@ async def _follow_telemetry(
     timeout: float,
     gap_timeout: float,
     as_json: bool,
+    pacing: Pacing,
 ) -> None:
     from asimov_cli.commands.connection import open_session
     from asimov_cli.commands.follow import Gaps, Undecodable, follow
 
     async with open_session(options) as session:
-        stream = session.telemetry()
+        stream = pacing(session.telemetry())
         if not as_json:
             emit = _noting_protocol(session, emit)
         gaps = Gaps(session.lost_after, gap_timeout)

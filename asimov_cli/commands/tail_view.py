@@ -36,13 +36,31 @@ SEVERITY_STYLE = {Severity.CRITICAL: "bold red", Severity.WARNING: "yellow", Sev
 
 
 class TelemetryView:
-    """One line per frame: seq, mode, firmware age, gap, hottest motor, tilt, alerts, faults."""
+    """One line per frame: seq, mode, firmware age, gap, hottest motor, tilt, alerts, faults.
+
+    When lines are thinned (a 200 Hz robot), the view still sees every frame
+    (`observe`): a line's `dt` is the interval before that frame on the link,
+    and `+N lost` the sequence numbers the link lost since the line before,
+    never the frames left unprinted.
+    """
 
     def __init__(self) -> None:
-        self._previous: TelemetryFrame | None = None
+        self._last: TelemetryFrame | None = None
+        self._gap_ms: float | None = None
+        self._lost = 0
+
+    def observe(self, frame: TelemetryFrame) -> None:
+        """One frame received, printed or not: its interval and the sequence numbers it skips."""
+        previous, self._last = self._last, frame
+        if previous is None:
+            return
+        self._gap_ms = (frame.received_us - previous.received_us) / 1000
+        self._lost += max(0, frame.message.sequence - previous.message.sequence - 1)
 
     def line(self, frame: TelemetryFrame) -> Text:
-        """The human line for `frame` (remembers it, to show the gap to the next)."""
+        """The human line for `frame`, the latest observed (observed here if it is not)."""
+        if frame is not self._last:
+            self.observe(frame)
         message = frame.message
         text = Text(f"#{message.sequence:<6} ")
         mode = frame.mode
@@ -53,13 +71,11 @@ class TelemetryView:
         elif (battery := robot_io.battery_of(state)) is not None:
             # The SDK protocol: no firmware age, a battery instead.
             text.append(f"  batt {battery.soc_percent:.0f}% {battery.voltage_v:.1f}V")
-        previous, self._previous = self._previous, frame
-        if previous is not None:
-            gap_ms = (frame.received_us - previous.received_us) / 1000
-            text.append(f"  dt {gap_ms:.0f}ms")
-            lost = message.sequence - previous.sequence - 1
-            if lost > 0:
-                text.append(f" (+{lost} lost)", style="yellow")
+        if self._gap_ms is not None:
+            text.append(f"  dt {self._gap_ms:.0f}ms")
+            if self._lost > 0:
+                text.append(f" (+{self._lost} lost)", style="yellow")
+        self._lost = 0
         text.append(_hottest(message))
         text.append(_tilt(message))
         for alert in message.active_alerts:
