@@ -7,6 +7,7 @@ stops by itself, sequence numbers as printed.
 
 from __future__ import annotations
 
+import itertools
 import re
 import statistics
 
@@ -45,7 +46,7 @@ def test_every_n_prints_every_nth_frame(run: Run) -> None:
     assert result.exit_code == 0, result.stderr
     shown = sequences(result.stdout)
     assert len(shown) == 8  # --count counts printed lines
-    steps = [b - a for a, b in zip(shown, shown[1:], strict=False)]
+    steps = [b - a for a, b in itertools.pairwise(shown)]
     assert min(steps) >= 20 and statistics.median(steps) == 20, shown
     assert THINNED_NOTE not in result.stderr  # asked for: nothing to explain
 
@@ -54,9 +55,13 @@ def test_every_thins_json_too(run: Run) -> None:
     result = run(*SDK_200HZ, "tail", "telemetry", "--json", "--every", "50", "-n", "4")
     assert result.exit_code == 0, result.stderr
     shown = [frame["sequence"] for frame in ndjson(result.stdout)]
-    assert len(shown) == 4 and statistics.median(
-        [b - a for a, b in zip(shown, shown[1:], strict=False)]  # type: ignore[operator]
-    ) == 50
+    assert (
+        len(shown) == 4
+        and statistics.median(
+            [b - a for a, b in itertools.pairwise(shown)]  # type: ignore[operator]
+        )
+        == 50
+    )
     assert result.stderr == ""
 
 

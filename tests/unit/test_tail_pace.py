@@ -8,6 +8,7 @@ held frame taken when it falls due before the next arrival, as `paced` does.
 from __future__ import annotations
 
 import asyncio
+import itertools
 import random
 from collections.abc import AsyncIterator, Sequence
 
@@ -61,7 +62,7 @@ def test_a_200_hz_stream_prints_about_10_lines_a_second_each_the_newest() -> Non
         assert item == newest  # never an older frame than the latest that had arrived
     assert printed[-1][1] == 1999  # the last frame before the silence is shown
     assert pace.thinned == 2000 - len(printed)
-    gaps = [b[0] - a[0] for a, b in zip(printed[1:], printed[2:], strict=False)]
+    gaps = [b[0] - a[0] for a, b in itertools.pairwise(printed[1:])]
     assert min(gaps) >= LINE_INTERVAL_S - 0.005  # one frame's spacing of slack
 
 
