@@ -10,11 +10,13 @@ exactly as json_format chooses it (`%.6g`, then more digits until the value
 survives a round trip through float32); NaN and infinities become the strings
 "NaN", "Infinity" and "-Infinity".
 
-Telemetry arrives at 10 Hz per robot and `tail --json` must keep up with a
-recording replayed at full speed, so the hot path converts a frame's floats in
-one go: orjson prints a float32 array with the shortest round-trip digits, and
-for finite values from 2**-13 up to 2**19 that is the very decimal json_format
-settles on (checked for every float32 in that range; the opt-in test
+Telemetry arrives at 10 Hz per robot (200 Hz on the UDP lane) and `tail --json`
+must keep up with it and with a recording replayed at full speed, so the hot
+paths convert a frame's float arrays in one go (`telemetry_dict` for an
+EdgeTelemetry, `message_dict` for any repeated float field): orjson prints a
+float32 array with the shortest round-trip digits, and for finite values from
+2**-13 up to 2**19 that is the very decimal json_format settles on (checked for
+every float32 in that range; the opt-in test
 `test_fast_path_matches_json_format_for_every_float32_in_range` repeats it).
 Zeros are printed alike everywhere; any other value takes the per-value route.
 """
@@ -220,7 +222,11 @@ def message_dict(msg: Message) -> dict[str, object]:
     fields: list[FieldDescriptor] = list(msg.DESCRIPTOR.fields)  # type: ignore[arg-type]
     for field in fields:
         value = getattr(msg, field.name)
-        if field.is_repeated:
+        if field.is_repeated and field.cpp_type == FieldDescriptor.CPPTYPE_FLOAT:
+            # A RobotState holds about 110 float32s and comes at 200 Hz over UDP: the
+            # array route, exact as float32 (each value is one already).
+            out[field.name] = float32_values(np.fromiter(value, "<f4", len(value)).tobytes())
+        elif field.is_repeated:
             out[field.name] = [_field_value(field, v) for v in value]
         elif field.has_presence and not msg.HasField(field.name):
             out[field.name] = None

@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 from asimov_cli.model.text import is_unsafe
 from asimov_cli.wire import edge_cloud_pb2 as pb
 from asimov_cli.wire import jsonify
+from asimov_cli.wire import robot_io_pb2 as io
 
 F = FieldDescriptor
 INT64_TYPES = {F.TYPE_INT64, F.TYPE_UINT64, F.TYPE_SINT64, F.TYPE_FIXED64, F.TYPE_SFIXED64}
@@ -88,6 +89,8 @@ def _reject_constant(name: str) -> None:
 def ours(msg: Message) -> Any:
     if isinstance(msg, pb.EdgeTelemetry):
         line = jsonify.dumps_line(jsonify.telemetry_dict(msg))
+    elif isinstance(msg, io.RobotState):
+        line = jsonify.dumps_line(jsonify.message_dict(msg))
     else:
         assert isinstance(msg, pb.EdgeEvent)
         line = jsonify.dumps_line(jsonify.event_dict(msg))
@@ -109,6 +112,14 @@ def test_any_telemetry_matches_json_format(msg: pb.EdgeTelemetry) -> None:
 
 @given(strategies.telemetry_frames())
 def test_realistic_frames_match_json_format(msg: pb.EdgeTelemetry) -> None:
+    same(ours(msg), theirs(msg))
+
+
+@given(strategies.messages(io.RobotState))
+@example(io.RobotState())
+@example(io.RobotState(joint_pos=[0.0, -0.0, math.nan, math.inf, -math.inf, 1e-45, 3.4e38]))
+def test_any_robot_state_matches_json_format(msg: io.RobotState) -> None:
+    # The SDK's state (200 Hz on the UDP lane) takes message_dict's float-array route.
     same(ours(msg), theirs(msg))
 
 
