@@ -5,7 +5,8 @@ teleop included) runs under `App.run_test(headless=False)` at 120x40, so its
 timers, workers and repaints run as in a terminal; the terminal is a null
 driver that takes the ANSI output Textual encodes and throws it away (its
 bytes per second are shown). The robot is `SimRobot` + `SimRunner` over the
-in-process link, with `SimConfig(telemetry_hz=...)`.
+in-process link, with `SimConfig(telemetry_hz=...)`: a cloud-protocol robot at
+10 and 200 Hz, and an SDK robot (RobotState, the UDP lane's 200 Hz) at 200 Hz.
 
 Each rate is measured twice, after a warm-up: the simulator alone (the same
 runner, link and RobotSession, read by a bare telemetry reader) and the
@@ -19,12 +20,15 @@ queue and folded into the board, and the terminal output per second.
 
 The last line printed is (the dashboard's share of CPU, peak RSS in MiB)
 
-    cpu_10hz=… cpu_200hz=… rss_mb=…
+    cpu_10hz=… cpu_200hz=… cpu_200hz_sdk=… rss_mb=…
 
-Targets (issues 7 and 15), checked against the dashboard's share: cpu_10hz ≤ 0.04,
-cpu_200hz ≤ 0.25; RSS flat over the run. Runs in about 70 s with defaults.
+Targets (issues 7, 15 and 17), checked against the dashboard's share:
+cpu_10hz ≤ 0.04, cpu_200hz ≤ 0.25, cpu_200hz_sdk ≤ 0.10 (a 200 Hz robot on the UDP
+lane is watched as long as a 10 Hz one); RSS flat over the run. Runs in about
+100 s with defaults.
 `--profile S` then profiles S seconds of another run (200 Hz, or
-`--profile-hz 10`) with cProfile and prints the functions that take the time.
+`--profile-hz 10`, `--profile-protocol sdk`) with cProfile and prints the
+functions that take the time.
 
 Run: python bench/dashboard_load.py [--seconds 20] [--baseline-seconds 10] [--profile 5]
 """
@@ -52,9 +56,15 @@ from asimov_cli.sim import SimConfig, SimRobot, SimRunner
 from asimov_cli.transports.inprocess import InProcessLink
 from asimov_cli.tui.app import DashboardApp
 from asimov_cli.tui.thresholds import TempThresholds
+from asimov_cli.wire.protocols import WireProtocol
 
 RATES_HZ = (10.0, 200.0)
-TARGETS = {10.0: 0.04, 200.0: 0.25}  # 10 Hz: issue 15 (what a watcher pays all day)
+RUNS = ((10.0, WireProtocol.CLOUD), (200.0, WireProtocol.CLOUD), (200.0, WireProtocol.SDK))
+TARGETS = {
+    (10.0, WireProtocol.CLOUD): 0.04,  # issue 15: what a watcher pays all day
+    (200.0, WireProtocol.CLOUD): 0.25,
+    (200.0, WireProtocol.SDK): 0.10,  # issue 17: the UDP lane's state rate
+}
 SIZE = (120, 40)
 WARMUP_S = 1.5
 FLAT_MB = 2.0  # growth over a window below this counts as flat
@@ -113,9 +123,12 @@ async def measure(seconds: float) -> Window:
     return window
 
 
-def simulated(hz: float) -> tuple[InProcessLink, SimRobot]:
-    """A link and a simulated robot publishing telemetry at `hz`."""
-    return InProcessLink(), SimRobot(SimConfig(seed=7, telemetry_hz=hz, error_every_s=5.0))
+def simulated(
+    hz: float, protocol: WireProtocol = WireProtocol.CLOUD
+) -> tuple[InProcessLink, SimRobot]:
+    """A link and a simulated robot speaking `protocol`, publishing telemetry at `hz`."""
+    config = SimConfig(seed=7, telemetry_hz=hz, error_every_s=5.0, protocol=protocol)
+    return InProcessLink(protocol), SimRobot(config)
 
 
 def link_counts(runner: SimRunner, link: InProcessLink) -> dict[str, float]:
@@ -123,9 +136,11 @@ def link_counts(runner: SimRunner, link: InProcessLink) -> dict[str, float]:
     return {"pushed": runner.frames_pushed, "refused": link.dropped_telemetry}
 
 
-async def sim_alone(hz: float, seconds: float) -> Window:
+async def sim_alone(
+    hz: float, seconds: float, protocol: WireProtocol = WireProtocol.CLOUD
+) -> Window:
     """The simulator, link and session with one bare telemetry reader: the baseline."""
-    link, robot = simulated(hz)
+    link, robot = simulated(hz, protocol)
     frames = 0
 
     async def read(session: RobotSession) -> None:
@@ -167,10 +182,14 @@ def counts(app: DashboardApp, runner: SimRunner, link: InProcessLink) -> dict[st
 
 
 async def dashboard(
-    hz: float, seconds: float, headless: bool, profiler: cProfile.Profile | None = None
+    hz: float,
+    seconds: float,
+    headless: bool,
+    profiler: cProfile.Profile | None = None,
+    protocol: WireProtocol = WireProtocol.CLOUD,
 ) -> Window:
     """The dashboard on the simulator for `seconds` after the warm-up."""
-    link, robot = simulated(hz)
+    link, robot = simulated(hz, protocol)
     async with SimRunner(robot, link.robot) as runner, RobotSession(link.client) as session:
         await session.wait_for_telemetry(5.0)
         app = dashboard_on(session, headless)
@@ -187,16 +206,18 @@ async def dashboard(
     return window
 
 
-def report(hz: float, alone: Window, shown: Window) -> float:
-    """Print one rate's figures; the dashboard's share of CPU."""
+def report(hz: float, protocol: WireProtocol, alone: Window, shown: Window) -> float:
+    """Print one run's figures; the dashboard's share of CPU."""
     share = shown.cpu_per_s - alone.cpu_per_s
+    target = TARGETS[hz, protocol]
+    print(f"{hz:5g} Hz, {protocol} protocol")
     print(
         f"{hz:5g} Hz  sim alone  cpu {alone.cpu_per_s:.3f} s/s, "
         f"{alone.rate('pushed'):.1f} frames/s sent, {alone.rate('frames'):.1f} read"
     )
     print(
         f"{hz:5g} Hz  dashboard  cpu {shown.cpu_per_s:.3f} s/s, share {share:.3f} s/s "
-        f"(target {TARGETS[hz]:g}: {'ok' if share <= TARGETS[hz] else 'MISSED'})"
+        f"(target {target:g}: {'ok' if share <= target else 'MISSED'})"
     )
     print(
         f"          frames/s: {shown.rate('pushed'):.1f} sent, {shown.rate('frames'):.1f} folded "
@@ -211,11 +232,11 @@ def report(hz: float, alone: Window, shown: Window) -> float:
     return share
 
 
-def profile(hz: float, seconds: float, headless: bool, top: int) -> None:
+def profile(hz: float, seconds: float, headless: bool, top: int, protocol: WireProtocol) -> None:
     """Profile `seconds` of the dashboard at `hz` and print where the time goes."""
     profiler = cProfile.Profile()
-    asyncio.run(dashboard(hz, seconds, headless, profiler))
-    print(f"\n--- cProfile, {seconds:g} s at {hz:g} Hz: by own time ---")
+    asyncio.run(dashboard(hz, seconds, headless, profiler, protocol))
+    print(f"\n--- cProfile, {seconds:g} s at {hz:g} Hz ({protocol}): by own time ---")
     pstats.Stats(profiler, stream=sys.stdout).strip_dirs().sort_stats("tottime").print_stats(top)
     print("--- by cumulative time, asimov_cli and textual only ---")
     by_total = pstats.Stats(profiler, stream=sys.stdout).sort_stats("cumulative")
@@ -236,6 +257,12 @@ def main() -> None:
     parser.add_argument(
         "--profile-hz", type=float, default=200.0, choices=RATES_HZ, help="rate --profile runs at"
     )
+    parser.add_argument(
+        "--profile-protocol",
+        default="cloud",
+        choices=[str(p) for p in WireProtocol],
+        help="protocol --profile's robot speaks",
+    )
     parser.add_argument("--top", type=int, default=25, help="functions shown by --profile")
     args = parser.parse_args()
     terminal = "headless driver" if args.headless else "null terminal (ANSI encoded, discarded)"
@@ -246,17 +273,22 @@ def main() -> None:
         f"{SIZE[0]}x{SIZE[1]}, {terminal}"
     )
     shares, sampled = {}, 0.0
-    for hz in RATES_HZ:
-        alone = asyncio.run(sim_alone(hz, args.baseline_seconds))
-        shown = asyncio.run(dashboard(hz, args.seconds, args.headless))
-        shares[hz] = report(hz, alone, shown)
+    for hz, protocol in RUNS:
+        alone = asyncio.run(sim_alone(hz, args.baseline_seconds, protocol))
+        shown = asyncio.run(dashboard(hz, args.seconds, args.headless, protocol=protocol))
+        shares[hz, protocol] = report(hz, protocol, alone, shown)
         sampled = max(sampled, *shown.rss_mb)
     # The kernel updates its high-water mark lazily: a sample can be a little higher.
     peak = max(sampled, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)  # KiB
     print(f"peak RSS {peak:.1f} MiB (the whole process's ru_maxrss, or the highest sample)")
     if args.profile > 0:
-        profile(args.profile_hz, args.profile, args.headless, args.top)
-    print(f"cpu_10hz={shares[10.0]:.3f} cpu_200hz={shares[200.0]:.3f} rss_mb={peak:.1f}")
+        protocol = WireProtocol(args.profile_protocol)
+        profile(args.profile_hz, args.profile, args.headless, args.top, protocol)
+    cloud, sdk = WireProtocol.CLOUD, WireProtocol.SDK
+    print(
+        f"cpu_10hz={shares[10.0, cloud]:.3f} cpu_200hz={shares[200.0, cloud]:.3f} "
+        f"cpu_200hz_sdk={shares[200.0, sdk]:.3f} rss_mb={peak:.1f}"
+    )
 
 
 if __name__ == "__main__":

@@ -39,12 +39,17 @@ fixed overhead coming once per file on top.
 The last line printed is (recording's cost in CPU seconds per wall second;
 bytes per 10 Hz telemetry frame on disk)
 
-    cpu_10hz=… cpu_200hz=… bytes_per_frame=…
+    cpu_10hz=… cpu_200hz=… bytes_per_frame=… bytes_per_s_200hz=…
 
 Runs in about 90 s with the defaults (four 20 s live runs, their warm-up and
 start-up, and the recorder-alone feeds).
 
+`--protocol sdk` runs the live runs on an SDK robot (RobotState frames, the
+UDP lane's 200 Hz); the bytes per second each rate writes are shown after
+its runs.
+
 Run: python bench/record_overhead.py [--seconds 20] [--frames 12000] [--repeat 1] [--dir D]
+    [--protocol sdk]
 """
 
 from __future__ import annotations
@@ -67,10 +72,11 @@ from mcap.reader import make_reader
 
 from asimov_cli.commands.connection import open_session
 from asimov_cli.config import ConnectionOptions
-from asimov_cli.recording.format import EVENTS_TOPIC, TELEMETRY_TOPIC
+from asimov_cli.recording.format import EVENTS_TOPIC, FRAMES_TOPIC, TELEMETRY_TOPIC
 from asimov_cli.recording.writer import Recorder
 from asimov_cli.sim import SimConfig, SimRobot
 from asimov_cli.wire import edge_cloud_pb2 as pb
+from asimov_cli.wire.protocols import WireProtocol
 
 RATES_HZ = (10.0, 200.0)
 WARMUP_S = 1.5
@@ -86,9 +92,12 @@ def cpu_s() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
+PROTOCOL = os.environ.get("RECORD_OVERHEAD_PROTOCOL", "cloud")  # the parent's --protocol
+
+
 def sim_settings(hz: float, *extra: str) -> tuple[str, ...]:
-    """`--sim-set` overrides for the simulator at `hz`."""
-    return (f"seed={SEED}", f"telemetry_hz={hz:g}", *extra)
+    """`--sim-set` overrides for the simulator at `hz` (speaking the parent's --protocol)."""
+    return (f"seed={SEED}", f"telemetry_hz={hz:g}", f"protocol={PROTOCOL}", *extra)
 
 
 # ------------------------------------------------------------------ children
@@ -168,7 +177,7 @@ async def live(hz: float, seconds: float, path: Path | None) -> Result:
             "tap_cpu_s": tap_cpu,
             "size": tap.recorder.size,
             "chunks": chunks(tap.recorder.path),
-            "recorded": tap.recorder.counts[TELEMETRY_TOPIC],
+            "recorded": tap.recorder.counts[FRAMES_TOPIC[WireProtocol(PROTOCOL)]],
             "events": tap.recorder.counts[EVENTS_TOPIC],
         }
     return result
@@ -244,7 +253,8 @@ def spawn(kind: str, hz: float, out: Path | None, seconds: float = 0.0, frames: 
     """Run `kind` in a fresh child process of this interpreter; its figures."""
     argv = [sys.executable, __file__, "--child", kind, "--hz", str(hz)]
     argv += ["--seconds", str(seconds), "--frames", str(frames), "--out", str(out or "")]
-    done = subprocess.run(argv, capture_output=True, text=True, check=False)
+    env = {**os.environ, "RECORD_OVERHEAD_PROTOCOL": PROTOCOL}
+    done = subprocess.run(argv, capture_output=True, text=True, check=False, env=env)
     if done.returncode != 0:
         sys.exit(f"child {kind} at {hz:g} Hz failed ({done.returncode}):\n{done.stderr}")
     result: Result = json.loads(done.stdout.splitlines()[-1])
@@ -264,6 +274,13 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=12000, help="frames fed to a recorder alone")
     parser.add_argument("--repeat", type=int, default=1, help="without/with pairs per rate")
     parser.add_argument("--dir", type=Path, default=None, help="where the recordings go (temp)")
+    parser.add_argument(
+        "--protocol",
+        default="cloud",
+        choices=("cloud", "sdk"),
+        help="the live runs' robot (sdk: RobotState, the UDP lane's 200 Hz); "
+        "the recorder-alone feed is always cloud",
+    )
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--hz", type=float, default=10.0, help=argparse.SUPPRESS)
     parser.add_argument("--out", default="", help=argparse.SUPPRESS)
@@ -271,6 +288,8 @@ def main() -> None:
     if args.child is not None:
         child(args)
         return
+    global PROTOCOL
+    PROTOCOL = args.protocol
 
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="record_overhead-", dir=args.dir) as tmp:
@@ -278,8 +297,8 @@ def main() -> None:
         print(
             f"python {platform.python_version()}, mcap {mcap.__version__}, {os.cpu_count()} CPUs, "
             f"load {os.getloadavg()[0]:.2f}; live runs {args.seconds:g} s after {WARMUP_S:g} s "
-            f"warm-up, {args.repeat} pair(s) per rate; recorder alone {args.frames} frames; "
-            f"files in {where}"
+            f"warm-up, {args.repeat} pair(s) per rate, {PROTOCOL} protocol; recorder alone "
+            f"{args.frames} frames; files in {where}"
         )
         bare = spawn("empty-bare", 10.0, where / "empty-bare.mcap")["size"]
         costs: dict[float, float] = {}
@@ -321,7 +340,11 @@ def main() -> None:
                 f"thread CPU, {statistics.median(inside_us):.1f} µs/frame"
             )
             alone_runs[hz] = spawn("alone", hz, where / f"alone-{hz:g}.mcap", frames=args.frames)
-            print(f"        fixed overhead (0 frames, as asimov writes it): {fixed:.0f} bytes")
+            print(
+                f"        fixed overhead (0 frames, as asimov writes it): {fixed:.0f} bytes; "
+                f"{live_bpf[hz] * hz / 1000:.1f} kB/s at {hz:g} Hz ({PROTOCOL} protocol, "
+                "events included)"
+            )
 
         print(
             f"\nrecorder alone: {args.frames} sim frames fed as fast as possible, clock at the rate"
@@ -357,7 +380,8 @@ def main() -> None:
         )
     print(f"took {time.perf_counter() - started:.0f} s")
     print(
-        f"cpu_10hz={costs[10.0]:.4f} cpu_200hz={costs[200.0]:.4f} bytes_per_frame={per_frame:.1f}"
+        f"cpu_10hz={costs[10.0]:.4f} cpu_200hz={costs[200.0]:.4f} bytes_per_frame={per_frame:.1f} "
+        f"bytes_per_s_200hz={live_bpf[200.0] * 200:.0f}"
     )
 
 
