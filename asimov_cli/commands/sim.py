@@ -45,6 +45,11 @@ if TYPE_CHECKING:
 ROBOT = "Robot"
 MANAGER = "Manager"
 DEFAULT_IDENTITY = "asimov-sim"
+_CLIENT_ONLY = (
+    "robot", "manager", "credential", "label", "udp", "mode",
+    "udp_command_port", "udp_state_port", "allow_unsupported_robot",
+)  # fmt: skip
+"""The root options that reach a robot: refused before `sim`, which is one."""
 
 
 def register(app: typer.Typer) -> None:
@@ -189,9 +194,13 @@ def sim(
                 "--identity before `sim` names the robot to talk to; "
                 "give the simulator its own with `asimov sim --identity`"
             )
-        for name in ("robot", "manager", "credential", "label", "udp", "mode"):
+        for name in _CLIENT_ONLY:
             if parent.get(name):
-                raise UsageError(f"--{name} is for reaching a robot; `asimov sim` is one")
+                flag = "--" + name.replace("_", "-")
+                raise UsageError(
+                    f"{flag} is for reaching a robot; `asimov sim` is one"
+                    + (" (`asimov sim --udp` is an edge on the UDP lane)" if "udp" in name else "")
+                )
         if parent.get("replay"):
             raise UsageError("`asimov sim` is a robot; --replay plays a recording instead of one")
         if parent.get("record"):

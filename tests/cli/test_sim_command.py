@@ -35,6 +35,12 @@ def test_bad_sim_options_are_one_line_and_exit_2(
         (("--robot", "lab"), "--robot is for reaching a robot; `asimov sim` is one"),
         (("--manager", "http://127.0.0.1:1"), "--manager is for reaching a robot"),
         (("--sim-set", "seed=1"), "--sim-set is for --sim"),
+        (
+            ("--udp", "127.0.0.1"),
+            "--udp is for reaching a robot; `asimov sim` is one (`asimov sim --udp` is an edge",
+        ),
+        (("--udp-state-port", "9851"), "--udp-state-port is for reaching a robot"),
+        (("--allow-unsupported-robot",), "--allow-unsupported-robot is for reaching a robot"),
     ],
 )
 def test_root_options_that_do_not_apply_to_sim_are_refused(
