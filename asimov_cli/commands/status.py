@@ -88,14 +88,17 @@ def status(
 def connection_fields(options: ConnectionOptions) -> tuple[str | None, str, str | None]:
     """(the saved robot's name, the lane, the host) for `robot`, `mode` and `host`.
 
-    The lane is "sim", "replay" or "livekit"; the host is the manager's when
-    signed in through one, else the server's from `--url` (host[:port], never
-    credentials), None when there is none. The name is the saved robot's.
+    The lane is "sim", "replay", "udp", "hybrid" or "livekit"; the host is the
+    robot's address on the UDP lanes, the manager's when signed in through one,
+    else the server's from `--url` (host[:port], never credentials), None when
+    there is none. The name is the saved robot's.
     """
     if options.sim:
         return None, "sim", None
     if options.replay:
         return None, "replay", None
+    if options.mode in ("udp", "hybrid"):
+        return options.saved_robot, options.mode, options.udp_host
     host = None
     address = options.manager or options.url
     if address:

@@ -139,7 +139,7 @@ def test_a_failed_check_asks_and_saves_nothing_by_default(
     child.answer("Robot address (IP or hostname): ", "127.0.0.3")
     child.answer("Save anyway? [y/N] ", "")
     assert child.wait() == 4
-    expected = "the check failed: could not read the robot's version at http://127.0.0.3:3000"
+    expected = "the check failed: cannot reach http://127.0.0.3:3000/api/version"
     assert expected in child.text()
     assert not (home / "robots.toml").exists()
 

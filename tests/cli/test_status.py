@@ -255,3 +255,13 @@ def test_connection_fields_of_a_saved_robot_name_it_and_its_manager() -> None:
         manager="http://192.168.22.32:8080", credential="c", label="l", saved_robot="lab"
     )
     assert connection_fields(options) == ("lab", "livekit", "192.168.22.32:8080")
+
+
+def test_connection_fields_on_the_udp_lanes_name_the_robots_address() -> None:
+    from asimov_cli.commands.status import connection_fields
+    from asimov_cli.config import ConnectionOptions
+
+    udp = ConnectionOptions(mode="udp", udp_host="192.168.22.32", saved_robot="lab")
+    assert connection_fields(udp) == ("lab", "udp", "192.168.22.32")
+    hybrid = ConnectionOptions(mode="hybrid", udp_host="10.0.0.5", manager="http://10.0.0.5")
+    assert connection_fields(hybrid) == (None, "hybrid", "10.0.0.5")

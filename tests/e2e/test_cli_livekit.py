@@ -61,8 +61,11 @@ def run(
 class Robot:
     """A running `asimov sim` process and the lines it has written to stderr."""
 
-    def __init__(self, process: subprocess.Popen[str]) -> None:
+    def __init__(
+        self, process: subprocess.Popen[str], ready: str = "asimov sim: robot "
+    ) -> None:
         self.process = process
+        self.ready = ready  # the start of the line that says it is up
         self.stderr: list[str] = []
         self.joined = threading.Event()
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -72,7 +75,7 @@ class Robot:
         assert self.process.stderr is not None
         for line in self.process.stderr:
             self.stderr.append(line)
-            if line.startswith("asimov sim: robot "):
+            if line.startswith(self.ready):
                 self.joined.set()
 
     def leave(self) -> int:
@@ -91,8 +94,13 @@ class Robot:
 
 
 @contextmanager
-def robot(env: dict[str, str], *args: str) -> Iterator[Robot]:
-    """`asimov sim ARGS` in the room, once it has joined and published its track."""
+def robot(
+    env: dict[str, str], *args: str, ready: str = "asimov sim: robot "
+) -> Iterator[Robot]:
+    """`asimov sim ARGS` in the room, once it has joined and published its track.
+
+    `ready` is the start of the line the simulator writes once it is up.
+    """
     process = subprocess.Popen(
         asimov("sim", *args),
         env=env,
@@ -102,7 +110,7 @@ def robot(env: dict[str, str], *args: str) -> Iterator[Robot]:
         # SIGINT is ignored in processes started from a non-interactive shell.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    sim = Robot(process)
+    sim = Robot(process, ready)
     try:
         if not sim.joined.wait(BOUND_S):
             pytest.fail(f"asimov sim did not join: {''.join(sim.stderr)}")
