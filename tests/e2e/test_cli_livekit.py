@@ -61,9 +61,7 @@ def run(
 class Robot:
     """A running `asimov sim` process and the lines it has written to stderr."""
 
-    def __init__(
-        self, process: subprocess.Popen[str], ready: str = "asimov sim: robot "
-    ) -> None:
+    def __init__(self, process: subprocess.Popen[str], ready: str = "asimov sim: robot ") -> None:
         self.process = process
         self.ready = ready  # the start of the line that says it is up
         self.stderr: list[str] = []
@@ -94,9 +92,7 @@ class Robot:
 
 
 @contextmanager
-def robot(
-    env: dict[str, str], *args: str, ready: str = "asimov sim: robot "
-) -> Iterator[Robot]:
+def robot(env: dict[str, str], *args: str, ready: str = "asimov sim: robot ") -> Iterator[Robot]:
     """`asimov sim ARGS` in the room, once it has joined and published its track.
 
     `ready` is the start of the line the simulator writes once it is up.

@@ -103,6 +103,7 @@ def test_every_verb_on_the_udp_lane(lan: dict[str, str], tmp_path: Path) -> None
         stop = run_cli(lan, "stop", "--json")
         time.sleep(0.3)
         commands = on_the_lane(got(record))
+        saved = run_cli(lan, "robots", "add", "bench", "--udp", EDGE)  # checked live on the LAN
     replay = run_cli(lan, "--replay", str(mcap), "--replay-speed", "max", "tail", "telemetry",
                      "--json", "--every", "1")  # fmt: skip
 
@@ -138,6 +139,9 @@ def test_every_verb_on_the_udp_lane(lan: dict[str, str], tmp_path: Path) -> None
     assert [c.command.firmware_epoch_id for c in commands[-2:]] == [0, 0]  # stop needs no state
     assert commands[-1].is_zero and commands[-2].is_zero
 
+    assert saved.returncode == 0, saved.stderr
+    assert f"robot at {EDGE} over UDP: first state #" in saved.stderr
+    assert 'udp_host = "10.77.0.2"' in (Path(lan["MENLO_HOME"]) / "robots.toml").read_text()
     assert replay.returncode == 0, replay.stderr
     assert len(lines(replay.stdout)) >= 50
 
@@ -153,6 +157,11 @@ def test_the_version_gate_refuses_a_robot_it_does_not_know_and_sends_nothing(
         sent = got(record)
     with udp_edge(lan, record, "--model", "asimov_2"):
         other = run_cli(lan, "tail", "telemetry", "--once")
+    # A name that does not resolve (the namespace has no way out: no query leaves it).
+    unknown = run_cli(lan | {"MENLO_UDP_HOST": "no-such-robot.invalid"}, "stand")
+    assert unknown.returncode == 2
+    assert unknown.stderr.startswith("asimov: error: cannot resolve the robot's address")
+    assert len(unknown.stderr.splitlines()) == 1
     assert refused.returncode == 3
     (line,) = refused.stderr.splitlines()
     assert "robot_model 'asimov_1' on Robot OS '0.2.2'" in line and "nothing was sent" in line
