@@ -17,7 +17,7 @@ import dataclasses
 import re
 from typing import TYPE_CHECKING
 
-from asimov_cli.access.saved_robot import SAVE_FLAGS
+from asimov_cli.access.saved_robot import MODES, SAVE_FLAGS
 from asimov_cli.config import ConnectionFlags, ConnectionOptions
 from asimov_cli.session.errors import UsageError
 from asimov_cli.wire.protocols import WireProtocol
@@ -25,7 +25,6 @@ from asimov_cli.wire.protocols import WireProtocol
 if TYPE_CHECKING:
     from asimov_cli.access.saved_robot import SavedRobot
 
-LANE_MODES = ("udp", "hybrid", "livekit")
 PORT_FLAGS = (("udp_command_port", "--udp-command-port"), ("udp_state_port", "--udp-state-port"))
 # A host name's labels, or an IPv4 address: anything else is refused before a lookup.
 _HOST = re.compile(
@@ -60,8 +59,8 @@ def choose_lane(
         return options
     host = options.udp_host
     mode = wanted or (saved.mode if saved is not None else None) or _implied(options)
-    if mode not in LANE_MODES:
-        raise UsageError(f"{wanted_from} must be one of {', '.join(LANE_MODES)}, got {mode!r}")
+    if mode not in MODES:
+        raise UsageError(f"{wanted_from} must be one of {', '.join(MODES)}, got {mode!r}")
     if saved is not None:
         _check_saved(saved, mode)
     if mode == "livekit":
@@ -105,7 +104,7 @@ def _implied(options: ConnectionOptions) -> str:
 
 
 def _check_saved(saved: SavedRobot, mode: str) -> None:
-    missing = saved.missing(mode)  # type: ignore[arg-type]  # checked against LANE_MODES
+    missing = saved.missing(mode)  # type: ignore[arg-type]  # one of MODES, checked
     if missing:
         field = missing[0]
         raise UsageError(
@@ -121,11 +120,9 @@ def _port(value: int | None, flag: str) -> int | None:
 
 
 def _refuse_lane_flags(flags: ConnectionFlags, where: str, *, address_too: bool = True) -> None:
-    given = [(name, flag) for name, flag in PORT_FLAGS if getattr(flags, name) is not None]
-    if address_too:
-        given = [(n, f) for n, f in (("udp", "--udp"), ("mode", "--mode")) if getattr(flags, n)]
-        given += [(name, flag) for name, flag in PORT_FLAGS if getattr(flags, name) is not None]
+    lane_flags = ((("udp", "--udp"), ("mode", "--mode")) if address_too else ()) + PORT_FLAGS
+    given = [flag for name, flag in lane_flags if getattr(flags, name) is not None]
     if flags.allow_unsupported_robot:
-        given.append(("allow_unsupported_robot", "--allow-unsupported-robot"))
+        given.append("--allow-unsupported-robot")
     if given:
-        raise UsageError(f"{where} cannot be used with {given[0][1]}: it is for the UDP lane")
+        raise UsageError(f"{where} cannot be used with {given[0]}: it is for the UDP lane")

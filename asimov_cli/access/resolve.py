@@ -173,12 +173,20 @@ def _udp_only(
     """A robot reached at `host` on its LAN alone: nothing signs in (asimov_cli.access.lanes)."""
     if flags.room is not None:
         raise UsageError("--room names a LiveKit room; the UDP lane has none")
+    return dataclasses.replace(_owners(flags, env, source, saved), udp_host=host, mode="udp")
+
+
+def _owners(
+    flags: ConnectionFlags, env: Mapping[str, str], source: str, saved: SavedRobot | None
+) -> ConnectionOptions:
+    """What the owner's rows (a manager, an address, a saved robot) share: flags and timeouts."""
+    limits = None
+    if saved is not None and saved.limits is not None:
+        limits = (saved.limits.vx, saved.limits.vy, saved.limits.vyaw)
     return ConnectionOptions(
-        udp_host=host,
-        mode="udp",
         identity=flags.identity or env.get(ENV_IDENTITY) or None,
         saved_robot=saved.name if saved is not None else None,
-        limits=_saved_limits(saved),
+        limits=limits,
         source=source,
         connect_timeout=or_default(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
         discovery_timeout=or_default(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
@@ -187,12 +195,6 @@ def _udp_only(
         protocol=parse_protocol(flags.protocol or env.get(ENV_PROTOCOL)),
         allow_version_skew=flags.allow_version_skew,
     )
-
-
-def _saved_limits(saved: SavedRobot | None) -> tuple[float, float, float] | None:
-    if saved is None or saved.limits is None:
-        return None
-    return (saved.limits.vx, saved.limits.vy, saved.limits.vyaw)
 
 
 def _through_manager(
@@ -215,22 +217,12 @@ def _through_manager(
         raise UsageError("--room does not apply through a manager: the manager names the room")
     label_text = flags.label if flags.label is not None else env.get(ENV_LABEL)
     label = check_label(label_text) if label_text else default_label()
-    limits = _saved_limits(saved)
-    return ConnectionOptions(
+    return dataclasses.replace(
+        _owners(flags, env, source, saved),
         manager=manager_base_url(manager),
         credential=check_credential(credential),
         label=label,
-        identity=flags.identity or env.get(ENV_IDENTITY) or None,
-        saved_robot=saved.name if saved is not None else None,
         room=saved.room if saved is not None else None,
-        limits=limits,
-        source=source,
-        connect_timeout=or_default(flags.connect_timeout, DEFAULT_CONNECT_TIMEOUT_S),
-        discovery_timeout=or_default(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
-        rejoin_timeout=or_default(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
-        record=flags.record,
-        protocol=parse_protocol(flags.protocol or env.get(ENV_PROTOCOL)),
-        allow_version_skew=flags.allow_version_skew,
     )
 
 

@@ -32,6 +32,3 @@ VELOCITY_HOLD_S = 2.0
 
 TRAJECTORY_HOLD_S = 2.0
 """The edge DAMPs this long after the last trajectory setpoint."""
-
-MODES = ("udp", "hybrid", "livekit")
-"""How a client reaches a robot: UDP alone, UDP with the LiveKit room for media, or LiveKit."""
