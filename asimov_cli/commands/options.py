@@ -243,7 +243,8 @@ ConnectTimeout = Annotated[
     typer.Option(
         "--connect-timeout",
         metavar="S",
-        help="Seconds to wait for the server. Default: 10.",
+        help="Seconds to wait for the server (on the UDP lane: for the robot's /api/version). "
+        "Default: 10.",
         rich_help_panel=CONNECTION,
     ),
 ]
@@ -252,7 +253,8 @@ DiscoveryTimeout = Annotated[
     typer.Option(
         "--discovery-timeout",
         metavar="S",
-        help="Seconds to wait for the robot to appear in the room. Default: 10.",
+        help="Seconds to wait for the robot to appear in the room (on the UDP lane: for its "
+        "first state). Default: 10.",
         rich_help_panel=CONNECTION,
     ),
 ]

@@ -286,8 +286,8 @@ ROOT: Node = {
             'multiple': False,
             'hidden': False,
             'callback': False,
-            'zsh_help': 'Seconds to wait for the server. Default\\\\: 10.',
-            'fish_help': 'Seconds to wait for the server. Default: 10.',
+            'zsh_help': "Seconds to wait for the server (on the UDP lane\\\\: for the robot''s /api/version). Default\\\\: 10.",
+            'fish_help': "Seconds to wait for the server (on the UDP lane: for the robot's /api/version). Default: 10.",
             'complete': {'kind': 'none'},
         },
         {
@@ -301,8 +301,8 @@ ROOT: Node = {
             'multiple': False,
             'hidden': False,
             'callback': False,
-            'zsh_help': 'Seconds to wait for the robot to appear in the room. Default\\\\: 10.',
-            'fish_help': 'Seconds to wait for the robot to appear in the room. Default: 10.',
+            'zsh_help': 'Seconds to wait for the robot to appear in the room (on the UDP lane\\\\: for its first state). Default\\\\: 10.',
+            'fish_help': 'Seconds to wait for the robot to appear in the room (on the UDP lane: for its first state). Default: 10.',
             'complete': {'kind': 'none'},
         },
         {
@@ -1954,8 +1954,8 @@ ROOT: Node = {
                     'multiple': False,
                     'hidden': False,
                     'callback': False,
-                    'zsh_help': 'Seconds to wait for the server. Default\\\\: 10.',
-                    'fish_help': 'Seconds to wait for the server. Default: 10.',
+                    'zsh_help': "Seconds to wait for the server (on the UDP lane\\\\: for the robot''s /api/version). Default\\\\: 10.",
+                    'fish_help': "Seconds to wait for the server (on the UDP lane: for the robot's /api/version). Default: 10.",
                     'complete': {'kind': 'none'},
                 },
                 {
