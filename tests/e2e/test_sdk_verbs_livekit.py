@@ -258,8 +258,8 @@ async def test_a_participant_with_both_tracks_is_taken_only_by_name(
             while True:
                 now = time.time_ns() // 1000
                 cloud = maker_cloud.EdgeTelemetry(sequence=sequence, timestamp_us=now)
-                sdk = maker_state.RobotState(
-                    sequence=sequence, timestamp_us=now, protocol_version=1
+                sdk = maker_state.RobotState(  # 25 joints: fewer is dropped as undecodable
+                    sequence=sequence, timestamp_us=now, protocol_version=1, joint_pos=[0.0] * 25
                 )
                 for track, message in ((telemetry, cloud), (state, sdk)):
                     with contextlib.suppress(rtc.PushFrameError):
