@@ -84,9 +84,9 @@ class HybridTransport(Transport):
         await self.udp.send_command(payload, lossy=lossy)
 
     async def send_notice(self, topic: str, payload: bytes) -> bool:
-        """To the other clients in the room; False once the room is lost."""
+        """To the other clients in the room; once the room is lost, to this machine's (as UDP)."""
         if self.room_lost:
-            return False
+            return await self.udp.send_notice(topic, payload)
         return await self.room.send_notice(topic, payload)
 
     async def system_info(self) -> str | None:

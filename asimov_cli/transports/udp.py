@@ -20,18 +20,27 @@ from any address but HOST's is dropped (counted in `dropped_wrong_source`)
 before anything reads it; everything else goes to the session, which drops
 what does not decode, wrong joint counts, old and duplicate frames. UDP is
 unauthenticated: anyone on the LAN can command the robot.
+
+A stop notice (`asimov stop`) has no room to go to on this lane, and the one
+asimov that may be driving from this machine is the one holding the state
+port. So a send-only transport sends the notice as a datagram to this
+machine's state port (`NOTICE_PREFIX`, the topic, the payload), and the
+holder takes it as a notice when it comes from a loopback address. Only the
+stop topic is read; anything else is any other datagram (from HOST or not).
 """
 
 from __future__ import annotations
 
 import asyncio
 import errno
+import ipaddress
 import logging
 import socket
 from typing import Any
 
 from asimov_cli.session import sdk
 from asimov_cli.session.errors import LaneBusy, LinkError, RobotNotFound
+from asimov_cli.session.notices import MAX_NOTICE_BYTES, STOP_TOPIC
 from asimov_cli.session.transport import Transport, TransportSink
 from asimov_cli.transports.robot_version import (
     RobotVersion,
@@ -43,6 +52,10 @@ from asimov_cli.wire.protocols import WireProtocol
 from asimov_cli.wire.udp_lane import COMMAND_PORT, STATE_PORT, VERSION_PORT
 
 log = logging.getLogger(__name__)
+
+NOTICE_PREFIX = b"asimov.notice\n"
+"""How a notice on the state port starts: never a RobotState (whose field 12 is not fixed64)."""
+NOTICE_SENDER = "asimov stop on this machine"
 
 
 class UdpTransport(Transport):
@@ -193,7 +206,17 @@ class UdpTransport(Transport):
 
     # -------------------------------------------------------------- traffic
     def on_datagram(self, data: bytes, source: str, received_us: int) -> None:
-        """One datagram on the state port: dropped unless from HOST, else to the session."""
+        """One datagram on the state port: dropped unless from HOST, else to the session.
+
+        A stop notice from this machine (see the module docstring) goes to the
+        session as a notice.
+        """
+        if data.startswith(NOTICE_PREFIX) and _is_loopback(source):
+            topic, _, payload = data[len(NOTICE_PREFIX) :].partition(b"\n")
+            if topic == STOP_TOPIC.encode() and len(payload) <= MAX_NOTICE_BYTES:
+                if self._sink is not None:
+                    self._sink.on_notice(STOP_TOPIC, payload, NOTICE_SENDER)
+                return
         if source != self.address:
             self.dropped_wrong_source += 1
             return
@@ -219,6 +242,23 @@ class UdpTransport(Transport):
             raise LinkError(
                 f"cannot send to {self.host}:{self.command_port} over UDP ({exc.strerror or exc})"
             ) from None
+
+    async def send_notice(self, topic: str, payload: bytes) -> bool:
+        """A stop notice to the asimov holding this machine's state port; False when none does.
+
+        Only a send-only transport sends one (the holder is another process);
+        the port is held when it cannot be bound here.
+        """
+        if self._receives_state or topic != STOP_TOPIC or _port_is_free(self.state_port):
+            return False
+        datagram = NOTICE_PREFIX + topic.encode() + b"\n" + payload
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            try:
+                sock.sendto(datagram, ("127.0.0.1", self.state_port))
+            except OSError as exc:
+                log.info("stop notice to 127.0.0.1:%d not sent: %s", self.state_port, exc)
+                return False
+        return True
 
     # ----------------------------------------------------------- properties
     @property
@@ -252,6 +292,23 @@ class UdpTransport(Transport):
     async def system_info(self) -> str | None:
         """The version answer the gate read (robot_model, robot_os_version), None before open."""
         return None if self.version is None else self.version.document
+
+
+def _is_loopback(source: str) -> bool:
+    try:
+        return ipaddress.ip_address(source).is_loopback
+    except ValueError:
+        return False
+
+
+def _port_is_free(port: int) -> bool:
+    """True when nothing on this machine holds UDP `port` (it can be bound here)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.bind(("0.0.0.0", port))
+        except OSError:
+            return False
+    return True
 
 
 def _is_robot_state(data: bytes) -> bool:

@@ -227,7 +227,9 @@ def test_one_receiver_a_busy_state_port_and_stop_beside_a_dashboard(
         busy = run_cli(lan, "tail", "telemetry", "--once")
         second = run_cli(lan, "walk", "--vx", "0.1", "--duration", "1")
         dashboard.hold(b"w", 1.0)
+        mark = dashboard.mark()
         stop = run_cli(lan, "stop", "--json")
+        dashboard.wait_for("stopped by asimov stop on this machine", since=mark)
         time.sleep(0.3)
         commands = on_the_lane(got_when(record, 3))
         dashboard.press(b"\x03")
@@ -238,6 +240,7 @@ def test_one_receiver_a_busy_state_port_and_stop_beside_a_dashboard(
     assert second.returncode == 3 and "held by another process" in second.stderr  # nothing sent
     assert code == 0, dashboard.tail()
     assert stop.returncode == 0, stop.stderr
+    assert json.loads(stop.stdout)["notice_sent"] is True  # to the dashboard, on this machine
     assert any(c.arm == "policy" and c.command.policy.vx > 0 for c in commands)  # the dashboard
     stopped = [c for c in commands if c.command.firmware_epoch_id == 0]  # no state: epoch 0
     assert len(stopped) == 2 and all(c.is_zero for c in stopped)

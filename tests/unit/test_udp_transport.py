@@ -313,6 +313,23 @@ async def test_a_send_only_transport_sends_epoch_0_without_binding_the_state_por
     assert "state_port" not in transport.metadata()
 
 
+async def test_stop_tells_the_asimov_that_holds_the_state_port_and_no_one_else() -> None:
+    async with running_edge() as edge, feeding(edge):
+        async with RobotSession(transport_for(edge)) as driving:
+            sender = RobotSession(transport_for(edge, receives_state=False))
+            async with sender:
+                sent = await sender.stop()
+                assert await sender.broadcast_stop(sent.sequence)  # someone holds the port
+            await until(lambda: driving.stop_count == 1)
+            assert driving.last_stop is not None
+            assert driving.last_stop.sender == "asimov stop on this machine"
+            assert driving.last_stop.sequence == sent.sequence
+            assert driving.telemetry_stats.bad == 0  # the notice never reached the decoder
+        alone = RobotSession(transport_for(edge, receives_state=False))
+        async with alone:
+            assert not await alone.broadcast_stop(1)  # nobody holds the port: no one to tell
+
+
 async def test_close_is_safe_twice_and_before_open() -> None:
     async with running_edge() as edge, feeding(edge):
         transport = transport_for(edge)
