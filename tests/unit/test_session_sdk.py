@@ -21,6 +21,7 @@ from asimov_protocol.v1 import asimov_common_pb2 as vendor_common
 from asimov_protocol.v1 import asimov_state_pb2 as vendor_state
 from asimov_protocol.v1 import edge_cloud_pb2 as vendor_cloud
 from google.protobuf.message import DecodeError
+from udp_edge import standing_state
 
 from asimov_cli.model.joints import (
     ANKLE_PAIRS,
@@ -75,17 +76,7 @@ class FakeSdkRobot:
     def state(self, **fields: Any) -> vendor_state.RobotState:
         self.sequence = fields.pop("sequence", self.sequence + 1) & 0xFFFFFFFF
         self.clock_us = fields.pop("timestamp_us", self.clock_us + 100_000)
-        defaults: dict[str, Any] = {
-            "current_mode": STAND,
-            "protocol_version": 1,
-            "firmware_epoch_id": self.epoch,
-            "joint_pos": [0.0] * 25,
-            "base_quat": [1.0, 0.0, 0.0, 0.0],
-            "projected_gravity": [0.0, 0.0, -1.0],
-        }
-        return vendor_state.RobotState(
-            sequence=self.sequence, timestamp_us=self.clock_us, **(defaults | fields)
-        )
+        return standing_state(self.sequence, self.clock_us, self.epoch, **fields)
 
     def push(self, **fields: Any) -> vendor_state.RobotState:
         state = self.state(**fields)

@@ -151,17 +151,7 @@ class FakeEdge:
         """The next RobotState (sequence + 1, clock + 5 ms), built with the maker's class."""
         self.sequence = fields.pop("sequence", self.sequence + 1)
         self.clock_us = fields.pop("timestamp_us", self.clock_us + 5_000)
-        values: dict[str, Any] = {
-            "current_mode": vendor_common.CONTROL_MODE_STAND,
-            "protocol_version": 1,
-            "firmware_epoch_id": self.epoch,
-            "joint_pos": [0.0] * 25,
-            "base_quat": [1.0, 0.0, 0.0, 0.0],
-            "projected_gravity": [0.0, 0.0, -1.0],
-        }
-        return vendor_state.RobotState(
-            sequence=self.sequence, timestamp_us=self.clock_us, **(values | fields)
-        )
+        return standing_state(self.sequence, self.clock_us, self.epoch, **fields)
 
     def send_raw(self, payload: bytes, source: str = HOST) -> None:
         """One datagram to the client's state port, from `source`."""
@@ -203,3 +193,18 @@ async def until(predicate: Any) -> None:
     async with asyncio.timeout(TIMEOUT):
         while not predicate():
             await asyncio.sleep(0.005)
+
+
+def standing_state(
+    sequence: int, clock_us: int, epoch: int, **fields: Any
+) -> vendor_state.RobotState:
+    """A RobotState of a standing, upright robot of 25 joints (the maker's class); `fields` win."""
+    values: dict[str, Any] = {
+        "current_mode": vendor_common.CONTROL_MODE_STAND,
+        "protocol_version": 1,
+        "firmware_epoch_id": epoch,
+        "joint_pos": [0.0] * 25,
+        "base_quat": [1.0, 0.0, 0.0, 0.0],
+        "projected_gravity": [0.0, 0.0, -1.0],
+    }
+    return vendor_state.RobotState(sequence=sequence, timestamp_us=clock_us, **(values | fields))
