@@ -113,10 +113,15 @@ def _check_saved(saved: SavedRobot, mode: str) -> None:
         )
 
 
-def _port(value: int | None, flag: str) -> int | None:
-    if value is not None and not 1 <= value <= 65535:
+def check_port(value: int, flag: str) -> int:
+    """`value` when it is a port number (1 to 65535); UsageError naming `flag` when not."""
+    if not 1 <= value <= 65535:
         raise UsageError(f"{flag} must be a port from 1 to 65535, got {value}")
     return value
+
+
+def _port(value: int | None, flag: str) -> int | None:
+    return None if value is None else check_port(value, flag)
 
 
 def _refuse_lane_flags(flags: ConnectionFlags, where: str, *, address_too: bool = True) -> None:

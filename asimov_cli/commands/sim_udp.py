@@ -198,11 +198,9 @@ def udp_lane(
 
 
 def _port(flag: str, value: int | None, default: int) -> int:
-    if value is None:
-        return default
-    if not 1 <= value <= 65535:
-        raise UsageError(f"{flag} must be a port 1-65535, got {value}")
-    return value
+    from asimov_cli.access.lanes import check_port
+
+    return default if value is None else check_port(value, flag)
 
 
 def identity_settings(model: str | None, os_version: str | None) -> tuple[str, ...]:
