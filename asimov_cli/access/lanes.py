@@ -17,7 +17,7 @@ import dataclasses
 import re
 from typing import TYPE_CHECKING
 
-from asimov_cli.access.saved_robot import MODES, SAVE_FLAGS
+from asimov_cli.access.saved_robot import MODES, SAVE_FLAGS, Mode
 from asimov_cli.config import ConnectionFlags, ConnectionOptions
 from asimov_cli.session.errors import UsageError
 from asimov_cli.wire.protocols import WireProtocol
@@ -58,7 +58,8 @@ def choose_lane(
         _refuse_lane_flags(flags, "--sim" if options.sim else "--replay")
         return options
     host = options.udp_host
-    mode = wanted or (saved.mode if saved is not None else None) or _implied(options)
+    saved_mode = saved.mode if saved is not None else None
+    mode = wanted or saved_mode or implied_mode(host, options.manager)
     if mode not in MODES:
         raise UsageError(f"{wanted_from} must be one of {', '.join(MODES)}, got {mode!r}")
     if saved is not None:
@@ -97,9 +98,10 @@ def choose_lane(
     return lane
 
 
-def _implied(options: ConnectionOptions) -> str:
-    if options.udp_host:
-        return "hybrid" if options.manager else "udp"
+def implied_mode(udp_host: str | None, manager: str | None) -> Mode:
+    """The mode an address and a manager imply: the address alone udp, both hybrid, else livekit."""
+    if udp_host:
+        return "hybrid" if manager else "udp"
     return "livekit"
 
 

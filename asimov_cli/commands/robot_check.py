@@ -13,7 +13,7 @@ from __future__ import annotations
 import asyncio
 from typing import TYPE_CHECKING
 
-from asimov_cli.access.saved_robot import Mode
+from asimov_cli.access.lanes import implied_mode
 from asimov_cli.access.store import SavedRobot
 from asimov_cli.session.errors import NotReached, UsageError
 
@@ -27,7 +27,7 @@ async def check_saved_robot(robot: SavedRobot, *, timeout_s: float = 8.0) -> str
     from asimov_cli.commands.connection import open_session
     from asimov_cli.config import ConnectionOptions
 
-    mode = robot.mode or _implied_mode(robot)
+    mode = robot.mode or implied_mode(robot.udp_host, robot.manager_url)
     missing = robot.missing(mode)
     if missing:
         raise UsageError(f"{robot.name}: mode {mode} needs {missing[0]}, which is not saved")
@@ -53,13 +53,6 @@ async def check_saved_robot(robot: SavedRobot, *, timeout_s: float = 8.0) -> str
             f"{robot.name}: no state from the robot within {timeout_s:g} s ({_route(options)})"
         ) from None
     return f"{where}: first state #{frame.sequence}, {protocol} protocol"
-
-
-def _implied_mode(robot: SavedRobot) -> Mode:
-    """The mode an entry without one is reached on, as asimov_cli.access.lanes implies it."""
-    if robot.udp_host:
-        return "hybrid" if robot.manager_url else "udp"
-    return "livekit"
 
 
 def _route(options: ConnectionOptions) -> str:
