@@ -113,3 +113,11 @@ class ObserveOnly(AsimovError):
     """The credential has the observe role: it watches, and a command was refused unsent."""
 
     exit_code = 3
+
+
+class NoCamera(NotReached):
+    """The robot published no video track (or none sent a frame) within the wait."""
+
+
+class NoMicrophone(NotReached):
+    """The robot published no audio track within the wait."""

@@ -9,9 +9,12 @@ transport is tested by the same bytes.
 from __future__ import annotations
 
 import abc
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from asimov_cli.wire.protocols import WireProtocol
+
+if TYPE_CHECKING:
+    from asimov_cli.session.media import MediaLink, RobotMedia
 
 
 class TransportSink(Protocol):
@@ -108,6 +111,14 @@ class Transport(abc.ABC):
         """
         return True
 
+    @property
+    def media(self) -> MediaLink | None:
+        """The robot's camera, microphone and speaker; None when this link carries no media.
+
+        Known once `open` has returned (asimov_cli/session/media.py).
+        """
+        return None
+
     async def system_info(self) -> str | None:
         """The robot's answer to the RPC `edge.getSystemInfo` (raw text), None without RPC.
 
@@ -146,3 +157,8 @@ class RobotEndpoint(abc.ABC):
     @abc.abstractmethod
     async def close(self) -> None:
         """Leave the link; safe to call twice."""
+
+    @property
+    def media(self) -> RobotMedia | None:
+        """Where the robot publishes its camera and microphone; None on a link without media."""
+        return None
