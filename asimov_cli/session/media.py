@@ -116,7 +116,7 @@ class MicrophoneOut(abc.ABC):
 
     @abc.abstractmethod
     async def push(self, pcm: bytes) -> None:
-        """Send interleaved int16 PCM at the track's rate; paces like `Speaker.play`."""
+        """Send interleaved int16 PCM at the track's rate; may wait while the link is behind."""
 
 
 SpeakerHandler = Callable[[AudioChunk], None]

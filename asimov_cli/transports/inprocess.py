@@ -13,7 +13,9 @@ import functools
 from collections.abc import Callable
 
 from asimov_cli.session.errors import LinkError
+from asimov_cli.session.media import MediaLink, RobotMedia
 from asimov_cli.session.transport import CommandHandler, RobotEndpoint, Transport, TransportSink
+from asimov_cli.transports.inprocess_media import InProcessMedia
 from asimov_cli.wire.codec import now_us
 from asimov_cli.wire.protocols import WireProtocol
 
@@ -32,6 +34,8 @@ class InProcessLink:
         self.lossy_commands = 0
         # The robot's answer to the RPC edge.getSystemInfo (SDK protocol), set by its side.
         self.system_info: Callable[[], str] | None = None
+        # The robot's camera, microphone and speaker (asimov_cli/transports/inprocess_media.py).
+        self.media = InProcessMedia()
         self.client = _ClientEnd(self)
         self.robot = _RobotEnd(self)
         self.sink: TransportSink | None = None
@@ -75,6 +79,10 @@ class _ClientEnd(Transport):
     def commands_track(self) -> bool:
         return self._link.commands_track
 
+    @property
+    def media(self) -> MediaLink:
+        return self._link.media.client
+
     async def system_info(self) -> str | None:
         handler = self._link.system_info
         if handler is None:
@@ -113,3 +121,7 @@ class _RobotEnd(RobotEndpoint):
 
     async def close(self) -> None:
         self._link.on_command = None
+
+    @property
+    def media(self) -> RobotMedia:
+        return self._link.media.robot
