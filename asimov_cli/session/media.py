@@ -110,6 +110,11 @@ class CameraOut(abc.ABC):
     def push(self, rgb: bytes, width: int, height: int) -> None:
         """Offer one RGB24 frame; never blocks (a link that is behind drops frames)."""
 
+    @property
+    def watched(self) -> bool:
+        """False when the link knows nobody watches (in process): the robot may skip drawing."""
+        return True
+
 
 class MicrophoneOut(abc.ABC):
     """An audio track the robot publishes."""
@@ -117,6 +122,11 @@ class MicrophoneOut(abc.ABC):
     @abc.abstractmethod
     async def push(self, pcm: bytes) -> None:
         """Send interleaved int16 PCM at the track's rate; may wait while the link is behind."""
+
+    @property
+    def heard(self) -> bool:
+        """False when the link knows nobody listens (in process)."""
+        return True
 
 
 SpeakerHandler = Callable[[AudioChunk], None]

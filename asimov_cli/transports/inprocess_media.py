@@ -86,6 +86,10 @@ class _Camera(CameraOut):
         self.watchers: list[_Watcher] = []
         self.sequence = 0
 
+    @property
+    def watched(self) -> bool:
+        return bool(self.watchers)
+
     def push(self, rgb: bytes, width: int, height: int) -> None:
         if not self.watchers:
             return  # nobody subscribed: nothing is decoded or kept, as over LiveKit
@@ -117,6 +121,10 @@ class _Microphone(MicrophoneOut):
         self.name = name
         self.sample_rate = sample_rate
         self.channels = channels
+
+    @property
+    def heard(self) -> bool:
+        return bool(self._media.listeners)
 
     async def push(self, pcm: bytes) -> None:
         listeners = list(self._media.listeners)
