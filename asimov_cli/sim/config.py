@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from asimov_cli.media.stamp import band_height
 from asimov_cli.model.joints import JOINT_COUNT
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.wire.protocols import WireProtocol
@@ -45,6 +46,11 @@ ROBOT_MODEL = "asimov_1"
 
 ROBOT_OS_VERSION = "0.2.3"
 """The `robot_os_version` it reports unless told: the vendor SDK supports 0.2.x from 0.2.3 on."""
+
+MAX_CAMERA_FPS = 60.0
+MIN_CAMERA_WIDTH, MAX_CAMERA_WIDTH = 192, 1920  # 192: the time stamp's blocks stay 8 px
+MIN_CAMERA_HEIGHT, MAX_CAMERA_HEIGHT = 48, 1080
+MIN_MIC_RATE, MAX_MIC_RATE = 8000, 48000
 
 CONTROL_LOOP_HZ = 500.0
 POLICY_HZ = 50.0
@@ -94,6 +100,11 @@ class SimConfig:
         armed, so a velocity leaves it in STAND (for arming tests).
     robot_model / robot_os_version (sdk): what the robot answers to edge.getSystemInfo
         (and `asimov sim --udp`'s /api/version), for version-gate tests.
+    camera_fps / camera_width / camera_height: the camera the robot publishes on a
+        link with media (track `camera`): a test picture of its state (`sim.camera`),
+        320x240 at 10 fps; `camera_fps=0`: no camera.
+    mic_tone_hz / mic_sample_rate: the microphone it publishes (track `microphone`,
+        mono): a quiet tone (-30 dBFS) of 440 Hz at 16 kHz; 0 for either: no microphone.
     restart_after_s: the firmware restarts once, this many real seconds in: a new
         epoch, state and telemetry sequences from 1, the firmware clock from near
         0, DAMP (robot-restarted tests).
@@ -126,6 +137,11 @@ class SimConfig:
     lean_deg: float = 0.0
     robot_model: str = ROBOT_MODEL
     robot_os_version: str = ROBOT_OS_VERSION
+    camera_fps: float = 10.0
+    camera_width: int = 320
+    camera_height: int = 240
+    mic_tone_hz: float = 440.0
+    mic_sample_rate: int = 16000
 
     def __post_init__(self) -> None:
         _within("time_scale", self.time_scale, 1e-3, 1e3)
@@ -167,10 +183,29 @@ class SimConfig:
             )
         if self.restart_after_s is not None:
             _within("restart_after_s", self.restart_after_s, 0.0, 1e6)
+        self._check_media()
         for name in ("robot_model", "robot_os_version"):
             text = getattr(self, name)
             if not isinstance(text, str) or len(text) > 256 or not text.isprintable():
                 raise ValueError(f"{name} must be printable text of at most 256 characters")
+
+    def _check_media(self) -> None:
+        _within("camera_fps", self.camera_fps, 0.0, MAX_CAMERA_FPS)
+        _within("camera_width", self.camera_width, MIN_CAMERA_WIDTH, MAX_CAMERA_WIDTH)
+        _within("camera_height", self.camera_height, MIN_CAMERA_HEIGHT, MAX_CAMERA_HEIGHT)
+        if band_height(self.camera_width) > self.camera_height // 2:
+            raise ValueError(
+                f"a {self.camera_width}x{self.camera_height} camera is too flat for its time "
+                f"stamp: camera_height must be at least {2 * band_height(self.camera_width)}"
+            )
+        if self.mic_sample_rate != 0:
+            _within("mic_sample_rate", self.mic_sample_rate, MIN_MIC_RATE, MAX_MIC_RATE)
+        if self.mic_tone_hz != 0:
+            _within("mic_tone_hz", self.mic_tone_hz, 20.0, 20000.0)
+            if self.mic_sample_rate and self.mic_tone_hz >= self.mic_sample_rate / 2:
+                raise ValueError(
+                    f"mic_tone_hz must be below half of mic_sample_rate ({self.mic_sample_rate})"
+                )
 
 
 def _within(name: str, value: float, low: float, high: float) -> None:

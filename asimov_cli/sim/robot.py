@@ -23,6 +23,7 @@ from asimov_cli.sim.handling import AutoDamp
 from asimov_cli.sim.record import DATAGRAM, LOSSY, RELIABLE, ReceivedCommand
 from asimov_cli.sim.sdk_robot import SdkFirmware
 from asimov_cli.sim.sdk_state import StateBuilder
+from asimov_cli.sim.speaker_log import HeardTrack
 from asimov_cli.sim.telemetry import TelemetryBuilder
 from asimov_cli.sim.thermal import ActiveAlert, Thermal
 from asimov_cli.sim.trajectory import Schedule, TrajectorySession
@@ -47,7 +48,8 @@ class SimRobot(SdkFirmware):
     same seed and the same calls give the same bytes; pass `clock_us` to make
     the wall-clock timestamps repeatable too. `commands` records every decoded
     packet as it arrived (`ReceivedCommand`), applied or not; `auto_damps`
-    every DAMP the firmware chose by itself.
+    every DAMP the firmware chose by itself; `heard` every client audio track
+    its speaker heard (`sim.speaker_log`, filled by `SimRunner`'s media loop).
 
     The rules follow the maker's "Robot Control" page (facts §3):
 
@@ -110,6 +112,7 @@ class SimRobot(SdkFirmware):
         self.sim_time = 0.0
         self.commands: list[ReceivedCommand] = []
         self.auto_damps: list[AutoDamp] = []
+        self.heard: list[HeardTrack] = []
         self.undecodable = 0
         self.error_flags = 0
         start = self.config.start_mode
