@@ -26,11 +26,11 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import IO, TYPE_CHECKING, Annotated
 
 import typer
 
-from asimov_cli.commands import options, sim_udp
+from asimov_cli.commands import options, sim_run, sim_udp
 from asimov_cli.commands.connection import sim_config
 from asimov_cli.commands.output import run_async, user_errors
 from asimov_cli.commands.sim_manager import ManagerPlan, manager_plan, serve_manager
@@ -122,6 +122,7 @@ def sim(
             rich_help_panel=ROBOT,
         ),
     ] = None,
+    speaker_log: sim_run.SpeakerLogFile = None,
     duration: Annotated[
         float | None,
         typer.Option(
@@ -249,6 +250,11 @@ def sim(
             sim_udp.check_sdk(config)
         if resolved is None:
             assert lane is not None
+            if speaker_log is not None:
+                raise UsageError(
+                    "--speaker-log hears audio tracks in the robot's LiveKit room: give --udp "
+                    "the LiveKit options too (--url with --api-key and --api-secret)"
+                )
             manager_options = (manager, control_credential, observe_credential, token_ttl)
             if any(value is not None for value in manager_options):
                 raise UsageError(
@@ -267,7 +273,11 @@ def sim(
             observe=observe_credential,
             token_ttl=token_ttl,
         )
-    run_async(_serve(resolved, identity, config, record, duration, plan, lane))
+        speaker_sink = open_record(speaker_log, "--speaker-log")  # last: nothing else can fail
+    try:
+        run_async(_serve(resolved, identity, config, record, duration, plan, lane, speaker_sink))
+    finally:
+        close_record(speaker_sink)
 
 
 def _protocol_setting(own: str | None, root: object) -> tuple[str, ...]:
@@ -290,6 +300,7 @@ async def _serve(
     duration: float | None,
     plan: ManagerPlan | None = None,
     lane: sim_udp.UdpLane | None = None,
+    speaker_sink: IO[str] | None = None,
 ) -> None:
     async with contextlib.AsyncExitStack() as stack:
         # Listening before the robot joins: a port in use fails before anything is sent.
@@ -301,7 +312,7 @@ async def _serve(
             room = conn.room if not conn.token else read_claims(conn.token).room
             assert conn.url is not None and room
             await stack.enter_async_context(serve_manager(plan, sfu_url=conn.url, room=room))
-        await _serve_robot(conn, identity, config, record, duration, lane)
+        await _serve_robot(conn, identity, config, record, duration, lane, speaker_sink)
 
 
 async def _serve_robot(
@@ -311,6 +322,7 @@ async def _serve_robot(
     record: Path | None,
     duration: float | None,
     lane: sim_udp.UdpLane | None = None,
+    speaker_sink: IO[str] | None = None,
 ) -> None:
     from asimov_cli.sim import SimRobot, SimRunner
     from asimov_cli.transports.edge_lanes import BothLanes
@@ -341,7 +353,7 @@ async def _serve_robot(
     if udp is not None:
         endpoint = BothLanes(udp, room, room_every=sim_udp.room_every(config))
     sink = open_record(record)
-    runner = SimRunner(robot, endpoint, on_received=recorder(sink))
+    runner = SimRunner(robot, endpoint, on_received=recorder(sink), speaker_sink=speaker_sink)
     joined = False
     try:
         async with runner:

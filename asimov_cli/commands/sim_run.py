@@ -1,4 +1,5 @@
-"""What every lane of `asimov sim` shares: serving until it is time to leave, and `--record`."""
+"""What every lane of `asimov sim` shares: serving until it is time to leave, `--record`
+and `--speaker-log`."""
 
 from __future__ import annotations
 
@@ -6,7 +7,9 @@ import json
 import sys
 from collections.abc import Callable, Coroutine
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Annotated, Any
+
+import typer
 
 from asimov_cli.session.errors import UsageError
 
@@ -29,8 +32,21 @@ async def serve_until(duration: float | None, *events: Coroutine[Any, Any, objec
         await asyncio.gather(*waits, return_exceptions=True)
 
 
-def open_record(path: Path | None) -> IO[str] | None:
-    """The `--record` sink: None, stdout for `-`, else the file opened to append (UsageError)."""
+SpeakerLogFile = Annotated[
+    Path | None,
+    typer.Option(
+        "--speaker-log",
+        metavar="FILE",
+        help="Append what the robot's speaker heard as one JSON line per client audio track "
+        "when it ends (- for stdout): its name, duration, seconds of sound, dominant "
+        "frequency, rate and channels. Needs a LiveKit room.",
+        rich_help_panel="Robot",
+    ),
+]
+
+
+def open_record(path: Path | None, option: str = "--record") -> IO[str] | None:
+    """A JSON-lines sink: None, stdout for `-`, else the file opened to append (UsageError)."""
     if path is None:
         return None
     if str(path) == "-":
@@ -38,7 +54,7 @@ def open_record(path: Path | None) -> IO[str] | None:
     try:
         return path.open("a", encoding="utf-8")
     except OSError as error:
-        raise UsageError(f"cannot write --record {path}: {error.strerror}") from None
+        raise UsageError(f"cannot write {option} {path}: {error.strerror}") from None
 
 
 def close_record(sink: IO[str] | None) -> None:

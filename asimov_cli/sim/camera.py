@@ -138,15 +138,23 @@ test_picture.__test__ = False  # type: ignore[attr-defined]  # not a pytest test
 
 
 class SimCamera:
-    """Draws the robot's frames at `width` x `height`, counting them."""
+    """Draws the robot's frames at `width` x `height`."""
 
     def __init__(self, width: int, height: int) -> None:
         self.width = width
         self.height = height
 
+    @staticmethod
+    def view(robot: CameraSubject) -> tuple[float, float, str]:
+        """What the picture shows of `robot` now: roll, pitch and the mode's name."""
+        roll, pitch = imu_roll_pitch(robot.body.gravity())
+        return roll, pitch, robot.mode.value
+
+    def picture(self, view: tuple[float, float, str], frame_no: int, time_us: int) -> Pixels:
+        """The picture of a `view` as frame `frame_no` sent at `time_us` (any thread)."""
+        roll, pitch, mode_name = view
+        return test_picture(self.width, self.height, roll, pitch, mode_name, frame_no, time_us)
+
     def draw(self, robot: CameraSubject, frame_no: int, time_us: int) -> Pixels:
         """The picture of `robot` now, as frame `frame_no` sent at `time_us`."""
-        roll, pitch = imu_roll_pitch(robot.body.gravity())
-        return test_picture(
-            self.width, self.height, roll, pitch, robot.mode.value, frame_no, time_us
-        )
+        return self.picture(self.view(robot), frame_no, time_us)

@@ -12,6 +12,9 @@ the robot's link clock stamps the packet when it really arrived), and at the
 instant a trajectory session would time out, even between ticks. So a session
 auto-DAMPs 200 ms after its last packet (plus the event loop's wake-up
 latency), not at the next 10 Hz tick; the next frame reports it.
+
+On an endpoint with media the runner also starts the robot's media loop
+(`sim.media_pump`): its camera, its microphone and what its speaker hears.
 """
 
 from __future__ import annotations
@@ -20,8 +23,10 @@ import asyncio
 import logging
 from collections.abc import Callable
 from types import TracebackType
+from typing import IO
 
 from asimov_cli.session.transport import RobotEndpoint
+from asimov_cli.sim.media_pump import MediaPump
 from asimov_cli.sim.record import ReceivedCommand
 from asimov_cli.sim.robot import SimRobot
 
@@ -36,6 +41,8 @@ class SimRunner:
     called with each decoded command (e.g. to log what crossed the wire). Counters
     (`frames_pushed`, `frames_dropped`, `frames_refused`, `events_sent`) say what
     happened to each frame: dropped by `drop_fraction`, refused by a full link.
+    `media` is the media loop while running on an endpoint with media (None
+    otherwise); `speaker_sink` gets its speaker log's JSON lines.
     """
 
     def __init__(
@@ -44,10 +51,13 @@ class SimRunner:
         endpoint: RobotEndpoint,
         *,
         on_received: Callable[[ReceivedCommand], None] | None = None,
+        speaker_sink: IO[str] | None = None,
     ) -> None:
         self.robot = robot
         self.endpoint = endpoint
         self.on_received = on_received
+        self.speaker_sink = speaker_sink
+        self.media: MediaPump | None = None
         self.frames_pushed = 0
         self.frames_dropped = 0
         self.frames_refused = 0
@@ -74,6 +84,10 @@ class SimRunner:
         ]
         for task in self._tasks:
             task.add_done_callback(self._task_ended)
+        media = self.endpoint.media
+        if media is not None:
+            self.media = MediaPump(self.robot, media, speaker_sink=self.speaker_sink)
+            await self.media.start()
 
     def _task_ended(self, task: asyncio.Task[None]) -> None:
         # A crashed loop must not leave a robot that silently stopped talking.
@@ -89,9 +103,12 @@ class SimRunner:
     async def stop(self) -> None:
         """Cancel the tasks, wait for them to end, and close the endpoint."""
         tasks, self._tasks = self._tasks, []
+        media = self.media  # kept after the stop: its counters say what it sent
         for task in tasks:
             task.cancel()
         try:
+            if media is not None:
+                await media.stop()
             # A crash was logged by _task_ended; stopping must still close the link.
             await asyncio.gather(*tasks, return_exceptions=True)
         finally:

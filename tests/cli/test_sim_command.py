@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from cli_helpers import Run
 
@@ -49,3 +51,23 @@ def test_root_options_that_do_not_apply_to_sim_are_refused(
     result = run(*root, "sim", *URL)
     assert result.exit_code == 2
     assert message in result.stderr
+
+
+def test_a_speaker_log_that_cannot_be_written_is_one_line_and_exit_2(
+    run: Run, tmp_path: Path
+) -> None:
+    missing = tmp_path / "no-such-dir" / "heard.jsonl"
+    result = run("sim", *URL, "--speaker-log", str(missing))
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"asimov: error: cannot write --speaker-log {missing}: ")
+    assert len(result.stderr.splitlines()) == 1
+    assert not missing.parent.exists()
+
+
+def test_a_speaker_log_needs_the_room_the_speaker_is_in(run: Run, tmp_path: Path) -> None:
+    log = tmp_path / "heard.jsonl"
+    result = run("sim", "--udp", "--state-host", "127.0.0.1", "--speaker-log", str(log))
+    assert result.exit_code == 2
+    assert "--speaker-log hears audio tracks in the robot's LiveKit room" in result.stderr
+    assert len(result.stderr.splitlines()) == 1
+    assert not log.exists()
