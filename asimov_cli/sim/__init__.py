@@ -1,7 +1,8 @@
 """The simulated Asimov robot: an edge model that speaks the real wire bytes.
 
 `SimRobot` is the pure model (no I/O); `SimRunner` runs it in real time over a
-`RobotEndpoint`. It imports only the wire, the model and the endpoint interface.
+`RobotEndpoint`. It imports only the wire, the model, the media values and the
+endpoint's interfaces (`session.transport`, `session.media`).
 """
 
 from asimov_cli.sim.config import SimConfig
