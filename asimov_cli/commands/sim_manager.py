@@ -118,6 +118,7 @@ async def serve_manager(plan: ManagerPlan, *, sfu_url: str, room: str) -> AsyncI
             identity,
             ttl=plan.ttl,
             can_publish_data=role == "control",
+            can_publish=role == "control",  # the speaker's audio track
         )
 
     manager = SimManager(

@@ -13,6 +13,7 @@ It names no lane's library: the two endpoints are given, built by the caller.
 
 from __future__ import annotations
 
+from asimov_cli.session.media import RobotMedia
 from asimov_cli.session.transport import CommandHandler, RobotEndpoint
 
 
@@ -54,6 +55,11 @@ class BothLanes(RobotEndpoint):
 
     async def send_event(self, payload: bytes) -> None:
         """The SDK protocol has no system events: nothing is sent."""
+
+    @property
+    def media(self) -> RobotMedia | None:
+        """The room's: camera, microphone and speaker go over LiveKit, never UDP."""
+        return self.room.media
 
     async def close(self) -> None:
         try:

@@ -26,7 +26,15 @@ import logging
 from collections.abc import Awaitable, Callable
 
 from asimov_cli.model.text import escape_control
-from asimov_cli.session.errors import LinkError
+from asimov_cli.session.errors import LinkError, ObserveOnly
+from asimov_cli.session.media import (
+    DEFAULT_MEDIA_TIMEOUT_S,
+    AudioHandler,
+    MediaLink,
+    MediaSubscription,
+    Speaker,
+    VideoHandler,
+)
 from asimov_cli.session.transport import Transport, TransportSink
 from asimov_cli.transports.udp import UdpTransport
 from asimov_cli.wire.protocols import WireProtocol
@@ -52,6 +60,7 @@ class HybridTransport(Transport):
         self.room_lost = False
         self.room_interruptions = 0
         self.room_telemetry_dropped = 0
+        self._media: MediaLink | None = None
 
     async def open(self, sink: TransportSink) -> None:
         """Open UDP (gate, sockets, first state), then the room; a failed room closes UDP."""
@@ -61,6 +70,8 @@ class HybridTransport(Transport):
                 assert self._sign_in is not None
                 self._room = await self._sign_in()
             await self._room.open(_RoomSink(self, sink))
+            room_media = self._room.media
+            self._media = _RoomMedia(room_media, self) if room_media is not None else None
         except BaseException:
             await self.udp.close()
             raise
@@ -140,6 +151,14 @@ class HybridTransport(Transport):
         return self._room is not None and self._room.watch_only
 
     @property
+    def media(self) -> MediaLink | None:
+        """The room's camera, microphone and speaker; None until the room is open.
+
+        Once the room is lost its readers see no more frames (UDP carries no media).
+        """
+        return self._media
+
+    @property
     def protocol(self) -> WireProtocol:
         return self.udp.protocol
 
@@ -182,3 +201,36 @@ class _RoomSink:
 
     def readers(self) -> int:
         return self._sink.readers()
+
+
+class _RoomMedia(MediaLink):
+    """The room's media, with the speaker refused when the room's credential only watches."""
+
+    def __init__(self, media: MediaLink, owner: HybridTransport) -> None:
+        self._media = media
+        self._owner = owner
+
+    def cameras(self) -> list[str]:
+        return self._media.cameras()
+
+    async def watch_camera(
+        self,
+        on_frame: VideoHandler,
+        *,
+        camera: str | None = None,
+        timeout: float = DEFAULT_MEDIA_TIMEOUT_S,
+    ) -> MediaSubscription:
+        return await self._media.watch_camera(on_frame, camera=camera, timeout=timeout)
+
+    async def listen(
+        self, on_chunk: AudioHandler, *, timeout: float = DEFAULT_MEDIA_TIMEOUT_S
+    ) -> MediaSubscription:
+        return await self._media.listen(on_chunk, timeout=timeout)
+
+    async def open_speaker(self, sample_rate: int, channels: int) -> Speaker:
+        if self._owner.room_watch_only:
+            raise ObserveOnly(
+                "the room's credential may only watch: the robot's speaker needs a control "
+                "credential; nothing was published"
+            )
+        return await self._media.open_speaker(sample_rate, channels)

@@ -45,6 +45,7 @@ from asimov_cli.session.errors import (
     RobotNotFound,
     UsageError,
 )
+from asimov_cli.session.media import MediaLink
 from asimov_cli.session.notices import MAX_NOTICE_BYTES, STOP_TOPIC
 from asimov_cli.session.transport import Transport, TransportSink
 from asimov_cli.transports.livekit_commands_track import CommandsTrack
@@ -54,6 +55,7 @@ from asimov_cli.transports.livekit_connect import (
     disconnect_reason,
     leave_room,
 )
+from asimov_cli.transports.livekit_media import LiveKitMedia
 from asimov_cli.transports.livekit_rejoin import TokenSource, rejoin
 from asimov_cli.transports.livekit_send import publish_command, publish_notice
 from asimov_cli.transports.livekit_token import check_token, read_claims
@@ -113,6 +115,12 @@ class LiveKitTransport(Transport):
         self._refused: AsimovError | None = None  # a robot on the other protocol than --protocol
         self._refusal_timer: asyncio.TimerHandle | None = None
         self._commands_track = CommandsTrack(connect_timeout)
+        self._media = LiveKitMedia(
+            lambda: self._room,
+            self._remote_robot,
+            watch_only=watch_only,
+            publish_timeout=connect_timeout,
+        )
 
     @property
     def description(self) -> str:
@@ -131,6 +139,11 @@ class LiveKitTransport(Transport):
     @property
     def watch_only(self) -> bool:
         return self._watch_only
+
+    @property
+    def media(self) -> MediaLink:
+        """The robot's camera and microphone, and a speaker (transports/livekit_media.py)."""
+        return self._media
 
     @property
     def protocol(self) -> WireProtocol:
@@ -186,6 +199,7 @@ class LiveKitTransport(Transport):
         room.on("disconnected", self._on_disconnected)
         room.on("reconnecting", self._on_reconnecting)
         room.register_text_stream_handler(STOP_TOPIC, self._on_stop_stream)
+        self._media.attach(room)  # after the handlers above: it reads the robot they found
         return room
 
     async def open(self, sink: TransportSink) -> None:
@@ -249,6 +263,7 @@ class LiveKitTransport(Transport):
             reader.cancel()
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await asyncio.wait_for(reader, 2.0)
+        await self._media.close()
         room, self._room = self._room, None
         if room is not None:
             await leave_room(room)

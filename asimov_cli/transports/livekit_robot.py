@@ -25,6 +25,7 @@ from livekit import rtc
 from livekit.rtc.participant import PublishDataError, PublishDataTrackError
 
 from asimov_cli.session.errors import LinkError
+from asimov_cli.session.media import RobotMedia
 from asimov_cli.session.transport import CommandHandler, RobotEndpoint
 from asimov_cli.transports.livekit_connect import (
     COMMANDS_TOPIC,
@@ -33,6 +34,7 @@ from asimov_cli.transports.livekit_connect import (
     disconnect_reason,
     leave_room,
 )
+from asimov_cli.transports.livekit_robot_media import LiveKitRobotMedia
 from asimov_cli.transports.livekit_token import check_token
 from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
 from asimov_cli.wire.protocols import (
@@ -86,6 +88,12 @@ class LiveKitRobotEndpoint(RobotEndpoint):
         self.lost = asyncio.Event()
         self.lost_reason = ""
         self._closing = False
+        self._media = LiveKitRobotMedia(connect_timeout)
+
+    @property
+    def media(self) -> RobotMedia:
+        """Its camera, microphone and speaker (asimov_cli/transports/livekit_robot_media.py)."""
+        return self._media
 
     @property
     def identity(self) -> str:
@@ -102,8 +110,10 @@ class LiveKitRobotEndpoint(RobotEndpoint):
         if self.commands_track:
             # Before connecting: tracks published before the join are announced right after it.
             room.on("data_track_published", self._on_data_track_published)
+        self._media.attach(room)
         try:
             await connect_room(room, self.url, self._token, self.connect_timeout)
+            self._media.joined()
             # Attribute and RPC first: a client that finds the track finds them too.
             if self.commands_track:
                 await self._announce_commands_track()
@@ -265,6 +275,7 @@ class LiveKitRobotEndpoint(RobotEndpoint):
                 task.cancel()
                 with contextlib.suppress(asyncio.CancelledError, Exception):
                     await asyncio.wait_for(task, 2.0)
+        await self._media.close()
         room, self._room = self._room, None
         if room is not None:
             await leave_room(room)

@@ -44,20 +44,24 @@ def mint_token(
     attributes: Mapping[str, str] | None = None,
     ttl: timedelta = TOKEN_TTL,
     can_publish_data: bool = True,
+    can_publish: bool | None = None,
 ) -> str:
-    """A signed token to join `room` as `identity`: data, subscribe; media only if `robot`.
+    """A signed token to join `room` as `identity`: data, subscribe, and media tracks.
 
     `attributes` are the participant attributes it joins with (a robot's
     asimov.commands_track): set by the token, they are there from the join on.
     `can_publish_data=False` makes a watcher's token: it subscribes, but cannot
     send data packets or call RPCs (a manager's observe role).
+    `can_publish` (media tracks: the robot's camera and microphone, a client's
+    speaker) defaults to what the token may send: a robot's, or a client's
+    that may command it (a control role), never a watcher's.
     """
     from livekit import api
 
     grants = api.VideoGrants(
         room_join=True,
         room=room,
-        can_publish=robot,
+        can_publish=(robot or can_publish_data) if can_publish is None else can_publish,
         can_publish_data=can_publish_data,
         can_subscribe=True,
     )
@@ -81,6 +85,7 @@ class TokenClaims:
     can_publish_data: bool
     can_subscribe: bool
     expires_at: int | None  # seconds since the epoch
+    can_publish: bool = True  # media tracks (the speaker)
 
 
 def read_claims(token: str) -> TokenClaims:
@@ -106,6 +111,7 @@ def read_claims(token: str) -> TokenClaims:
         can_publish_data=video.get("canPublishData", True) is not False,
         can_subscribe=video.get("canSubscribe", True) is not False,
         expires_at=exp if isinstance(exp, int) else None,
+        can_publish=video.get("canPublish", True) is not False,
     )
 
 

@@ -114,15 +114,14 @@ async def test_control_and_observe_tokens_have_their_grants_and_ttl(
     assert control["url"] == "ws://localhost:9" and control["room"] == "robot-sim"
     drive, watch = read_claims(control["token"]), read_claims(observe["token"])
     assert (drive.identity, drive.room, drive.room_join) == ("sdk-ctl1-c", "robot-sim", True)
-    assert drive.can_publish_data and drive.can_subscribe
+    assert drive.can_publish_data and drive.can_subscribe and drive.can_publish  # the speaker
     assert (watch.identity, watch.room) == ("sdk-obs1-o", "robot-sim")
-    assert not watch.can_publish_data and watch.can_subscribe
+    assert not watch.can_publish_data and watch.can_subscribe and not watch.can_publish
     for token in (control["token"], observe["token"]):
         claims = jwt_claims(token)
         assert isinstance(claims["exp"], int) and isinstance(claims["nbf"], int)
         assert claims["exp"] - claims["nbf"] == 30
-        video = claims["video"]
-        assert isinstance(video, dict) and video["canPublish"] is False  # no media
+        assert isinstance(claims["video"], dict)
     err = capsys.readouterr().err
     assert err.splitlines() == [
         "manager: minted a control token for sdk-ctl1-c",
