@@ -17,7 +17,8 @@ import pytest
 from test_udp_transport import feeding, port_is_free, transport_for
 from udp_edge import FIRST_STATE_SEQUENCE, HOST, FakeEdge, running_edge, until
 
-from asimov_cli.session.errors import LinkError, UnsupportedRobot
+from asimov_cli.media.frames import AudioChunk, VideoFrame
+from asimov_cli.session.errors import LinkError, ObserveOnly, UnsupportedRobot
 from asimov_cli.session.notices import STOP_TOPIC, stop_notice
 from asimov_cli.session.session import RobotSession
 from asimov_cli.session.transport import Transport, TransportSink
@@ -218,3 +219,46 @@ async def test_signing_in_waits_for_udp_so_a_refused_gate_never_asks_the_manager
         with pytest.raises(UnsupportedRobot, match="asimov_2"):
             await RobotSession(transport).__aenter__()
     assert asked == [True]  # the manager was not asked for the refused robot
+
+
+# ---------------------------------------------------------------------- media
+async def test_media_is_the_rooms_once_it_is_open_and_none_on_udp() -> None:
+    link = InProcessLink(WireProtocol.SDK)
+    async with running_edge() as edge, feeding(edge):
+        transport = HybridTransport(transport_for(edge), link.client)
+        assert transport.media is None  # the room is not open yet
+        assert transport.udp.media is None  # UDP carries no media
+        async with RobotSession(transport):
+            media = transport.media
+            assert media is not None
+            camera = await link.robot.media.open_camera("camera", 4, 2)
+            frames: list[VideoFrame] = []
+            watching = await media.watch_camera(frames.append, camera="camera")
+            camera.push(bytes(range(24)), 4, 2)
+            await until(lambda: len(frames) == 1)
+            assert media.cameras() == ["camera"] and frames[0].rgb == bytes(range(24))
+            await watching.close()
+            heard: list[AudioChunk] = []
+            link.robot.media.on_speaker(heard.append, lambda track: None)
+            speaker = await media.open_speaker(16000, 1)
+            await speaker.play(bytes(320))
+            await until(lambda: len(heard) == 1)
+            await speaker.close()
+
+
+async def test_a_room_that_may_only_watch_refuses_the_speaker_and_sends_nothing(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    link = InProcessLink(WireProtocol.SDK)
+    monkeypatch.setattr(type(link.client), "watch_only", property(lambda self: True))
+    heard: list[AudioChunk] = []
+    link.robot.media.on_speaker(heard.append, lambda track: None)
+    async with running_edge() as edge, feeding(edge):
+        transport = HybridTransport(transport_for(edge), link.client)
+        async with RobotSession(transport):
+            assert transport.room_watch_only and not transport.watch_only
+            media = transport.media
+            assert media is not None
+            with pytest.raises(ObserveOnly, match="needs a control credential"):
+                await media.open_speaker(16000, 1)
+    assert heard == []

@@ -27,6 +27,7 @@ from asimov_cli.sim import ReceivedCommand, SimRobot, SimRunner
 from asimov_cli.sim.gait import STAND_POSE
 from asimov_cli.sim.record import DATAGRAM
 from asimov_cli.transports.edge_lanes import BothLanes
+from asimov_cli.transports.inprocess import InProcessLink
 from asimov_cli.transports.udp_robot import UdpRobotEndpoint, resolve_state_address
 
 LOCAL = "127.0.0.1"
@@ -285,6 +286,12 @@ async def test_both_lanes_take_commands_udp_every_frame_and_the_room_one_in_n() 
     assert len(udp.frames) == 45
     assert room.frames == [b"0", b"20", b"40"]
     assert log[2:] == ["close room", "close udp"]
+
+
+def test_both_lanes_have_the_rooms_media() -> None:
+    link = InProcessLink()
+    assert BothLanes(Lane("udp", []), link.robot, room_every=1).media is link.robot.media
+    assert BothLanes(Lane("udp", []), Lane("room", []), room_every=1).media is None
 
 
 async def test_a_room_that_fails_closes_udp_again() -> None:
