@@ -64,7 +64,6 @@ from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
 from asimov_cli.wire.protocols import (
     COMMANDS_TRACK_ATTRIBUTE,
     SYSTEM_INFO_RPC,
-    TRACK_PROTOCOL,
     WireProtocol,
 )
 
@@ -228,18 +227,8 @@ class LiveKitTransport(Transport):
         try:
             await asyncio.wait_for(self._found.wait(), self.discovery_timeout)
         except TimeoutError:
-            seen = ", ".join(self._seen) if self._seen else "none"
-            if self.robot_identity is not None:
-                what = f"robot {self.robot_identity} not in room {self.room_name}"
-            else:
-                tracks = [t for t, p in TRACK_PROTOCOL.items() if self.wanted_protocol in (None, p)]
-                what = (
-                    f"no robot in room {self.room_name} (no participant publishes "
-                    f"a {' or '.join(repr(t) for t in tracks)} data track)"
-                )
-            raise RobotNotFound(
-                f"{what} within {self.discovery_timeout:g} s; participants seen: {seen}"
-            ) from None
+            why = self._tracks.not_found(self.room_name, self._seen, self.discovery_timeout)
+            raise RobotNotFound(why) from None
         if self._refused is not None:
             raise self._refused
         if self._lost is not None:  # the server dropped us while we looked

@@ -83,3 +83,15 @@ class RobotTracks:
             )
         self.robot, self.protocol = publisher, protocol
         return Judgement(Verdict.TAKE, protocol)
+
+    def not_found(self, room: str, seen: list[str], timeout: float) -> str:
+        """Why discovery gave up: the robot asked for, or the data tracks nobody published."""
+        if self.robot is not None:
+            what = f"robot {self.robot} not in room {room}"
+        else:
+            tracks = [t for t, p in TRACK_PROTOCOL.items() if self.wanted in (None, p)]
+            what = (
+                f"no robot in room {room} (no participant publishes "
+                f"a {' or '.join(repr(t) for t in tracks)} data track)"
+            )
+        return f"{what} within {timeout:g} s; participants seen: {', '.join(seen) or 'none'}"

@@ -96,3 +96,14 @@ def test_no_order_of_announcements_makes_a_session_speak_two_protocols(
         if judged.verdict is Verdict.CONFLICT:
             break  # the client ends the link here
     assert len(spoken) <= 1 and len(robots) <= 1
+
+
+def test_why_no_robot_was_found_names_the_robot_or_the_tracks_and_who_was_seen() -> None:
+    named = RobotTracks(robot="robot-1").not_found("r", ["a", "b"], 1.5)
+    assert named == "robot robot-1 not in room r within 1.5 s; participants seen: a, b"
+    sdk = RobotTracks(wanted=WireProtocol.SDK).not_found("r", [], 2.0)
+    assert sdk == (
+        "no robot in room r (no participant publishes a 'state' data track) within 2 s; "
+        "participants seen: none"
+    )
+    assert "'telemetry' or 'state'" in RobotTracks().not_found("r", [], 2.0)
