@@ -192,7 +192,7 @@ class LiveKitMedia(MediaLink):
             if binding is None:
                 binding = self._bindings[key] = _Binding(publication)
                 if not publication.subscribed:
-                    publication.set_subscribed(True)  # the stream starts at track_subscribed
+                    _subscribe(publication, True)  # the stream starts at track_subscribed
             track = publication.track
             if track is not binding.track:
                 self._stop(binding)
@@ -226,9 +226,7 @@ class LiveKitMedia(MediaLink):
             return
         self._stop(binding)
         if unsubscribe:
-            # A publication of a robot that left is gone on the native side too.
-            with contextlib.suppress(Exception):
-                binding.publication.set_subscribed(False)
+            _subscribe(binding.publication, False)
 
     # ------------------------------------------------------------ speaker
     async def open_speaker(self, sample_rate: int, channels: int) -> Speaker:
@@ -288,6 +286,14 @@ class _LiveKitSpeaker(Speaker):
         with contextlib.suppress(ValueError):
             self._speakers.remove(self)
         await self._out.close()
+
+
+def _subscribe(publication: rtc.RemoteTrackPublication, subscribed: bool) -> None:
+    """Ask the server for the track (or to stop); a publication already gone is not an error."""
+    try:
+        publication.set_subscribed(subscribed)
+    except Exception as error:  # the SDK asserts on a handle its room has dropped
+        log.debug("set_subscribed(%s) on %s failed: %r", subscribed, publication.sid, error)
 
 
 async def _read_video(track: rtc.Track, feed: Feed) -> None:
