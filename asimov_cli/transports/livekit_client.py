@@ -45,6 +45,7 @@ from asimov_cli.session.errors import (
     RobotNotFound,
     UsageError,
 )
+from asimov_cli.session.media import MediaLink
 from asimov_cli.session.notices import MAX_NOTICE_BYTES, STOP_TOPIC
 from asimov_cli.session.transport import Transport, TransportSink
 from asimov_cli.transports.livekit_commands_track import CommandsTrack
@@ -54,6 +55,7 @@ from asimov_cli.transports.livekit_connect import (
     disconnect_reason,
     leave_room,
 )
+from asimov_cli.transports.livekit_media import LiveKitMedia
 from asimov_cli.transports.livekit_rejoin import TokenSource, rejoin
 from asimov_cli.transports.livekit_send import publish_command, publish_notice
 from asimov_cli.transports.livekit_token import check_token, read_claims
@@ -62,7 +64,6 @@ from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
 from asimov_cli.wire.protocols import (
     COMMANDS_TRACK_ATTRIBUTE,
     SYSTEM_INFO_RPC,
-    TRACK_PROTOCOL,
     WireProtocol,
 )
 
@@ -113,6 +114,12 @@ class LiveKitTransport(Transport):
         self._refused: AsimovError | None = None  # a robot on the other protocol than --protocol
         self._refusal_timer: asyncio.TimerHandle | None = None
         self._commands_track = CommandsTrack(connect_timeout)
+        self._media = LiveKitMedia(
+            lambda: self._room,
+            self._remote_robot,
+            watch_only=watch_only,
+            publish_timeout=connect_timeout,
+        )
 
     @property
     def description(self) -> str:
@@ -131,6 +138,11 @@ class LiveKitTransport(Transport):
     @property
     def watch_only(self) -> bool:
         return self._watch_only
+
+    @property
+    def media(self) -> MediaLink:
+        """The robot's camera and microphone, and a speaker (transports/livekit_media.py)."""
+        return self._media
 
     @property
     def protocol(self) -> WireProtocol:
@@ -186,6 +198,7 @@ class LiveKitTransport(Transport):
         room.on("disconnected", self._on_disconnected)
         room.on("reconnecting", self._on_reconnecting)
         room.register_text_stream_handler(STOP_TOPIC, self._on_stop_stream)
+        self._media.attach(room)  # after the handlers above: it reads the robot they found
         return room
 
     async def open(self, sink: TransportSink) -> None:
@@ -214,18 +227,8 @@ class LiveKitTransport(Transport):
         try:
             await asyncio.wait_for(self._found.wait(), self.discovery_timeout)
         except TimeoutError:
-            seen = ", ".join(self._seen) if self._seen else "none"
-            if self.robot_identity is not None:
-                what = f"robot {self.robot_identity} not in room {self.room_name}"
-            else:
-                tracks = [t for t, p in TRACK_PROTOCOL.items() if self.wanted_protocol in (None, p)]
-                what = (
-                    f"no robot in room {self.room_name} (no participant publishes "
-                    f"a {' or '.join(repr(t) for t in tracks)} data track)"
-                )
-            raise RobotNotFound(
-                f"{what} within {self.discovery_timeout:g} s; participants seen: {seen}"
-            ) from None
+            why = self._tracks.not_found(self.room_name, self._seen, self.discovery_timeout)
+            raise RobotNotFound(why) from None
         if self._refused is not None:
             raise self._refused
         if self._lost is not None:  # the server dropped us while we looked
@@ -249,6 +252,7 @@ class LiveKitTransport(Transport):
             reader.cancel()
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await asyncio.wait_for(reader, 2.0)
+        await self._media.close()
         room, self._room = self._room, None
         if room is not None:
             await leave_room(room)
