@@ -291,6 +291,15 @@ AllowVersionSkew = Annotated[
     ),
 ]
 
+Camera = Annotated[
+    str | None,
+    typer.Option(
+        "--camera",
+        help="The robot's video track to show, by name (default: its first).",
+        metavar="NAME",
+    ),
+]
+
 
 def saved_limits(ctx: typer.Context) -> tuple[float, float, float] | None:
     """The soft limits (vx, vy, vyaw) the chosen saved robot has, if any, without raising.

@@ -39,6 +39,8 @@ from asimov_cli.motion.teleop import Teleop
 from asimov_cli.session.errors import LinkError
 from asimov_cli.session.session import RobotSession
 from asimov_cli.tui.board import Board, TeleopView
+from asimov_cli.tui.camera_feed import CameraFeed
+from asimov_cli.tui.camera_state import CameraGraphics
 from asimov_cli.tui.confirm import ConfirmScreen
 from asimov_cli.tui.feed import EventArrived, LinkEnded, SessionFeed, TelemetryReady
 from asimov_cli.tui.help import HelpScreen
@@ -52,6 +54,7 @@ from asimov_cli.tui.widgets import (
     ModePanel,
     TeleopPanel,
 )
+from asimov_cli.tui.widgets.camera import CameraPanel
 from asimov_cli.tui.widgets.panel import BoardPanel
 from asimov_cli.wire import codec
 
@@ -68,7 +71,13 @@ def _drive(key: str, description: str, show: bool = False) -> Binding:
 
 
 class DashboardApp(App[int]):
-    """The dashboard: joints, mode, alerts, IMU, diagnostics, link health and teleop."""
+    """The dashboard: joints, mode, alerts, camera, IMU, diagnostics, link health and teleop.
+
+    The camera panel (`c` toggles it) is shown from the start when `camera_panel`
+    says so, by default when the dashboard drives (not with --view-only);
+    `camera` names the video track (None: the robot's first); `camera_graphics`
+    how the picture is drawn (the command chose it before the app ran).
+    """
 
     CSS_PATH = "dashboard.tcss"
     TITLE = "asimov dashboard"
@@ -90,6 +99,9 @@ class DashboardApp(App[int]):
         Binding("minus", "slower", "speed -", key_display="-"),
         Binding("t", "stand", "STAND"),
         Binding("x", "damp", "DAMP (asks first)"),
+        # Not in the footer (the panel's title names its key, the help lists it): a
+        # dashboard without the panel looks as it did.
+        Binding("c", "toggle_camera", "camera panel (show / hide)", show=False),
         Binding("question_mark,f1", "help", "help", key_display="?"),
         Binding("ctrl+c,ctrl+q", "leave", "quit", priority=True, key_display="^c"),
         Binding(
@@ -112,6 +124,9 @@ class DashboardApp(App[int]):
         clock: Callable[[], float] = time.monotonic,
         repaint_hz: float = REPAINT_HZ,
         driver_class: type | None = None,
+        camera: str | None = None,
+        camera_panel: bool | None = None,
+        camera_graphics: CameraGraphics = "halfblock",
     ) -> None:
         super().__init__(driver_class=driver_class)
         self.session = session
@@ -129,14 +144,26 @@ class DashboardApp(App[int]):
         self._textual_suspend: Callable[[int, Any], object] | None = None
         self._key_times: dict[str, float] = {}
         self._panels: list[BoardPanel] = []
+        self.camera_panel: CameraPanel | None = None  # once mounted
         if teleop is not None:
             teleop.on_change = self._teleop_changed
+        self.camera_shown = camera_panel if camera_panel is not None else teleop is not None
+        self.camera_graphics = camera_graphics
+        media = session.transport.media if session is not None else None
+        board.camera.has_media = media is not None
+        self.camera_feed = (
+            CameraFeed(media, board.camera, camera=camera, clock=clock) if media else None
+        )
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
         with Container(id="panels"):
             yield JointsPanel(id="joints")
             with Vertical(id="side"):
+                # First: the robot's view beside its joints, on an 80x24 screen too.
+                camera = CameraPanel(self.camera_graphics)
+                camera.display = self.camera_shown
+                yield camera
                 yield ModePanel(id="mode")
                 yield LinkPanel(id="link")
                 yield TeleopPanel(id="teleop")
@@ -158,6 +185,7 @@ class DashboardApp(App[int]):
                 DiagnosticsPanel,
             )
         ]
+        self.camera_panel = self.query_one(CameraPanel)
         self._teleop_changed()
         self.repaint()
         self.set_interval(1.0 / self.repaint_hz, self.repaint)
@@ -166,6 +194,8 @@ class DashboardApp(App[int]):
             self.run_worker(self.feed.events(), name="events", group="feed")
         if self.teleop is not None:
             self.run_worker(self.teleop.run(), name="teleop", group="teleop")
+        if self.camera_shown and self.camera_feed is not None:
+            self.camera_feed.start()
         self._take_over_suspend()
 
     def repaint(self) -> None:
@@ -175,6 +205,22 @@ class DashboardApp(App[int]):
         for panel in self._panels:
             if panel.is_attached:  # not while the app is being torn down
                 panel.show(self.board, now)
+        camera = self.camera_panel
+        if camera is not None and camera.display and camera.is_attached:
+            camera.show(self.board, now)
+
+    def action_toggle_camera(self) -> None:
+        """c: show or hide the camera; hidden, it is unsubscribed (no frame received)."""
+        self.camera_shown = not self.camera_shown
+        panel = self.camera_panel
+        if panel is not None:
+            panel.display = self.camera_shown
+        if self.camera_feed is not None:
+            if self.camera_shown:
+                self.camera_feed.start()
+            else:
+                self.camera_feed.stop()  # returns at once: keys are never held up by the link
+        self.repaint()
 
     # ---------------------------------------------------- session messages
     def on_telemetry_ready(self, message: TelemetryReady) -> None:
@@ -360,6 +406,8 @@ class DashboardApp(App[int]):
         # out: after leave() this finds nothing held, after a crash it sends the zero.
         if self.teleop is not None:
             await self.teleop.close()
+        if self.camera_feed is not None:
+            await self.camera_feed.aclose()
         self._give_back_suspend()
 
     async def leave(self, code: int, error: BaseException | None = None) -> None:
@@ -372,4 +420,6 @@ class DashboardApp(App[int]):
         if self.teleop is not None:
             await self.teleop.close()
         self.workers.cancel_group(self, "feed")
+        if self.camera_feed is not None:
+            self.camera_feed.stop()
         self.exit(code)

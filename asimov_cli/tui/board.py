@@ -32,6 +32,7 @@ from asimov_cli.model.state import (
     TelemetryFrame,
     link_health,
 )
+from asimov_cli.tui.camera_state import CameraState
 from asimov_cli.tui.readings import (
     AppliedTiming,
     ClearedAlert,
@@ -98,6 +99,7 @@ class Board:
     - `link` (LinkStats: lost/reordered/duplicates/restarts), `rate_hz(now)`,
       `health(now)`, `age_s(now)`.
     - `teleop` (TeleopView), set by the app.
+    - `camera` (CameraState): the camera panel's newest frame, fed by the app's camera feed.
     """
 
     def __init__(
@@ -139,6 +141,7 @@ class Board:
         self._alerts = AlertTracker()
         self._cleared: deque[ClearedAlert] = deque(maxlen=MAX_CLEARED_ALERTS)
         self._teleop = TeleopView()
+        self.camera = CameraState()
         self._wall_to_mono: float | None = None  # mono - wall seconds, from the last frame
         self._derived_for = -1
         self._joints = JointArrays(None, None, None, None)
