@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from cli_helpers import Run
 
 from asimov_cli.sim import SimRobot
@@ -30,3 +32,16 @@ def test_a_bad_thresholds_file_is_one_line(run: Run, clean_env: Path) -> None:
     result = run("--sim", "dashboard")
     assert result.exit_code == 2
     assert result.stderr.count("\n") == 1 and "dashboard.toml" in result.stderr
+
+
+def test_an_unknown_camera_renderer_is_one_line(
+    run: Run, sim_robots: list[SimRobot], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("ASIMOV_CAMERA_GRAPHICS", "ascii-art")
+    result = run("--sim", "dashboard", "--camera-panel")
+    assert result.exit_code == 2
+    assert result.stderr == (
+        "asimov: error: ASIMOV_CAMERA_GRAPHICS must be one of auto, halfblock, kitty, sixel; "
+        "got 'ascii-art'\n"
+    )
+    assert sim_robots == []

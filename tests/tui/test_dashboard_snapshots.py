@@ -12,8 +12,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 from textual.pilot import Pilot
 
+from asimov_cli.media.frames import VideoFrame
 from asimov_cli.model.state import EventFrame, TelemetryFrame
 from asimov_cli.sim import SimConfig, SimRobot
 from asimov_cli.tui.app import DashboardApp
@@ -77,6 +79,32 @@ def test_a_hot_motor_with_its_alerts_while_driving(snap_compare: SnapCompare) ->
 def test_a_silent_link_is_shown_as_lost(snap_compare: SnapCompare) -> None:
     board, now = scene(SimConfig(seed=9, error_every_s=2.0), 6.0, silence_s=2.5)
     assert snap_compare(app_for(board, now), terminal_size=SIZE)
+
+
+def colour_bars(width: int = 320, height: int = 240) -> VideoFrame:
+    """Eight vertical bars above a grey ramp: a fixed frame of a camera's usual size."""
+    bars = [(255, 255, 255), (255, 255, 0), (0, 255, 255), (0, 255, 0)]
+    bars += [(255, 0, 255), (255, 0, 0), (0, 0, 255), (0, 0, 0)]
+    pixels = np.zeros((height, width, 3), np.uint8)
+    for index, colour in enumerate(bars):
+        pixels[: height * 3 // 4, index * width // 8 : (index + 1) * width // 8] = colour
+    pixels[height * 3 // 4 :] = np.linspace(0, 255, width, dtype=np.uint8)[None, :, None]
+    return VideoFrame(width, height, pixels.tobytes(), START_US, "camera", 42)
+
+
+def test_the_camera_panel_in_half_blocks(snap_compare: SnapCompare) -> None:
+    board, now = scene(SimConfig(seed=3), 8.0)
+    board.camera.offer(colour_bars(), now - 0.042)  # shown 42 ms old
+    app = DashboardApp(
+        None,
+        board,
+        None,
+        robot_name="sim (snapshot)",
+        clock=lambda: now,
+        camera_panel=True,
+        camera_graphics="halfblock",
+    )
+    assert snap_compare(app, terminal_size=SIZE)
 
 
 def test_the_scene_is_deterministic() -> None:
