@@ -18,19 +18,29 @@ each dashboard window (flat: it does not grow); peak RSS is the process's
 rate), the feed's batches, the frames sent, refused by the link's bounded
 queue and folded into the board, and the terminal output per second.
 
+The telemetry runs have the camera panel closed (`--no-camera-panel`: nothing
+subscribed). The camera run (issue 18) is the 10 Hz robot with the panel open
+and a 320x240 camera at 10 fps, drawn in half blocks: the simulator's own
+camera when it has one (`SimConfig.camera_fps`), else a bench source that
+publishes on the link's robot side a picture in which every cell changes every
+frame (a gradient that moves: no two neighbouring cells alike, no colour kept
+from the frame before, the most a camera makes the panel draw and send). Its
+baseline pushes the same frames to nobody, so the share is the dashboard's.
+
 The last line printed is (the dashboard's share of CPU, peak RSS in MiB)
 
-    cpu_10hz=… cpu_200hz=… cpu_200hz_sdk=… rss_mb=…
+    cpu_10hz=… cpu_200hz=… cpu_200hz_sdk=… cpu_camera=… rss_mb=…
 
-Targets (issues 7, 15 and 17), checked against the dashboard's share:
+Targets (issues 7, 15, 17 and 18), checked against the dashboard's share:
 cpu_10hz ≤ 0.04, cpu_200hz ≤ 0.25, cpu_200hz_sdk ≤ 0.10 (a 200 Hz robot on the UDP
-lane is watched as long as a 10 Hz one); RSS flat over the run. Runs in about
-100 s with defaults.
+lane is watched as long as a 10 Hz one), cpu_camera ≤ 0.25; RSS flat over the run.
+Runs in about 130 s with defaults.
 `--profile S` then profiles S seconds of another run (200 Hz, or
 `--profile-hz 10`, `--profile-protocol sdk`) with cProfile and prints the
 functions that take the time.
 
 Run: python bench/dashboard_load.py [--seconds 20] [--baseline-seconds 10] [--profile 5]
+     [--camera-only] [--profile-camera]
 """
 
 from __future__ import annotations
@@ -38,6 +48,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import cProfile
+import itertools
 import os
 import platform
 import pstats
@@ -46,11 +57,13 @@ import sys
 import time
 from dataclasses import dataclass, field
 
+import numpy as np
 import textual
 from textual.drivers.headless_driver import HeadlessDriver
 
 from asimov_cli.commands.dashboard import build_app
 from asimov_cli.motion.walk import SoftLimits
+from asimov_cli.session.media import CameraOut
 from asimov_cli.session.session import RobotSession
 from asimov_cli.sim import SimConfig, SimRobot, SimRunner
 from asimov_cli.transports.inprocess import InProcessLink
@@ -59,12 +72,17 @@ from asimov_cli.tui.thresholds import TempThresholds
 from asimov_cli.wire.protocols import WireProtocol
 
 RATES_HZ = (10.0, 200.0)
-RUNS = ((10.0, WireProtocol.CLOUD), (200.0, WireProtocol.CLOUD), (200.0, WireProtocol.SDK))
+CLOUD, SDK = WireProtocol.CLOUD, WireProtocol.SDK
+RUNS = ((10.0, CLOUD, False), (200.0, CLOUD, False), (200.0, SDK, False), (10.0, CLOUD, True))
 TARGETS = {
-    (10.0, WireProtocol.CLOUD): 0.04,  # issue 15: what a watcher pays all day
-    (200.0, WireProtocol.CLOUD): 0.25,
-    (200.0, WireProtocol.SDK): 0.10,  # issue 17: the UDP lane's state rate
+    (10.0, CLOUD, False): 0.04,  # issue 15: what a watcher pays all day
+    (200.0, CLOUD, False): 0.25,
+    (200.0, SDK, False): 0.10,  # issue 17: the UDP lane's state rate
+    (10.0, CLOUD, True): 0.25,  # issue 18: the camera panel at 320x240, 10 fps
 }
+FIGURES = ("cpu_10hz", "cpu_200hz", "cpu_200hz_sdk", "cpu_camera")  # one per run
+CAMERA = (320, 240, 10.0)  # width, height, fps
+SIM_HAS_CAMERA = "camera_fps" in SimConfig.__dataclass_fields__
 SIZE = (120, 40)
 WARMUP_S = 1.5
 FLAT_MB = 2.0  # growth over a window below this counts as flat
@@ -124,11 +142,53 @@ async def measure(seconds: float) -> Window:
 
 
 def simulated(
-    hz: float, protocol: WireProtocol = WireProtocol.CLOUD
+    hz: float, protocol: WireProtocol = WireProtocol.CLOUD, camera: bool = False
 ) -> tuple[InProcessLink, SimRobot]:
-    """A link and a simulated robot speaking `protocol`, publishing telemetry at `hz`."""
-    config = SimConfig(seed=7, telemetry_hz=hz, error_every_s=5.0, protocol=protocol)
+    """A link and a simulated robot speaking `protocol`, publishing telemetry at `hz`.
+
+    Its own camera (once the simulator has one) at CAMERA's size and rate when
+    `camera`, and none otherwise.
+    """
+    settings: dict[str, object] = {}
+    if SIM_HAS_CAMERA:
+        width, height, fps = CAMERA
+        settings = {"camera_fps": fps if camera else 0.0}
+        settings |= {"camera_width": width, "camera_height": height}
+    config = SimConfig(seed=7, telemetry_hz=hz, error_every_s=5.0, protocol=protocol, **settings)  # type: ignore[arg-type]
     return InProcessLink(protocol), SimRobot(config)
+
+
+def moving_pictures(count: int = 16) -> list[bytes]:
+    """Frames of CAMERA's size in which every half-block cell differs from its neighbours
+    and from the frame before."""
+    width, height, _ = CAMERA
+    y, x = np.mgrid[0:height, 0:width]
+    frames = []
+    for index in range(count):
+        pixels = np.stack(
+            [(x * 7 + index * 37) % 256, (y * 5 + index * 53) % 256, (x + y + index * 91) % 256],
+            axis=-1,
+        ).astype(np.uint8)
+        frames.append(pixels.tobytes())
+    return frames
+
+
+async def bench_camera(link: InProcessLink) -> None:
+    """Publish CAMERA on the link's robot side until cancelled (when the simulator has none)."""
+    width, height, fps = CAMERA
+    camera: CameraOut = await link.robot.media.open_camera("camera", width, height)
+    pictures = moving_pictures()
+    start = time.perf_counter()
+    for index in itertools.count():
+        camera.push(pictures[index % len(pictures)], width, height)
+        await asyncio.sleep(max(0.0, start + (index + 1) / fps - time.perf_counter()))
+
+
+def camera_source(link: InProcessLink, camera: bool) -> asyncio.Task[None] | None:
+    """The bench's camera when the run has one and the simulator does not."""
+    if not camera or SIM_HAS_CAMERA:
+        return None
+    return asyncio.create_task(bench_camera(link))
 
 
 def link_counts(runner: SimRunner, link: InProcessLink) -> dict[str, float]:
@@ -137,10 +197,10 @@ def link_counts(runner: SimRunner, link: InProcessLink) -> dict[str, float]:
 
 
 async def sim_alone(
-    hz: float, seconds: float, protocol: WireProtocol = WireProtocol.CLOUD
+    hz: float, seconds: float, protocol: WireProtocol = WireProtocol.CLOUD, camera: bool = False
 ) -> Window:
     """The simulator, link and session with one bare telemetry reader: the baseline."""
-    link, robot = simulated(hz, protocol)
+    link, robot = simulated(hz, protocol, camera)
     frames = 0
 
     async def read(session: RobotSession) -> None:
@@ -150,6 +210,7 @@ async def sim_alone(
 
     async with SimRunner(robot, link.robot) as runner, RobotSession(link.client) as session:
         await session.wait_for_telemetry(5.0)
+        source = camera_source(link, camera)
         reader = asyncio.create_task(read(session))
         await asyncio.sleep(WARMUP_S)
         start, before = frames, link_counts(runner, link)
@@ -158,12 +219,25 @@ async def sim_alone(
         window.counts = {name: after[name] - before[name] for name in after}
         window.counts["frames"] = frames - start
         reader.cancel()
+        if source is not None:
+            source.cancel()
     return window
 
 
-def dashboard_on(session: RobotSession, headless: bool) -> DashboardApp:
-    """The app as `asimov dashboard` builds it, on a null terminal unless `headless`."""
-    app = build_app(session, SoftLimits(), TempThresholds(), False, robot_name="sim")
+def dashboard_on(session: RobotSession, headless: bool, camera: bool = False) -> DashboardApp:
+    """The app as `asimov dashboard` builds it, on a null terminal unless `headless`.
+
+    The camera panel open (half blocks) when `camera`, closed otherwise.
+    """
+    app = build_app(
+        session,
+        SoftLimits(),
+        TempThresholds(),
+        False,
+        robot_name="sim",
+        camera_panel=camera,
+        camera_graphics="halfblock",
+    )
     if not headless:
         app.driver_class = NullTerminal
     return app
@@ -178,6 +252,8 @@ def counts(app: DashboardApp, runner: SimRunner, link: InProcessLink) -> dict[st
         "batches": batches,
         "frames": app.board.frames,
         "bytes": NullTerminal.written,
+        "camera_in": app.board.camera.frames,
+        "camera_drawn": app.camera_panel.drawn if app.camera_panel is not None else 0,
     }
 
 
@@ -187,12 +263,14 @@ async def dashboard(
     headless: bool,
     profiler: cProfile.Profile | None = None,
     protocol: WireProtocol = WireProtocol.CLOUD,
+    camera: bool = False,
 ) -> Window:
     """The dashboard on the simulator for `seconds` after the warm-up."""
-    link, robot = simulated(hz, protocol)
+    link, robot = simulated(hz, protocol, camera)
     async with SimRunner(robot, link.robot) as runner, RobotSession(link.client) as session:
         await session.wait_for_telemetry(5.0)
-        app = dashboard_on(session, headless)
+        source = camera_source(link, camera)
+        app = dashboard_on(session, headless, camera)
         async with app.run_test(headless=headless, size=SIZE):
             await asyncio.sleep(WARMUP_S)
             before = counts(app, runner, link)
@@ -203,14 +281,19 @@ async def dashboard(
                 profiler.disable()
             after = counts(app, runner, link)
             window.counts = {name: after[name] - before[name] for name in after}
+        if source is not None:
+            source.cancel()
     return window
 
 
-def report(hz: float, protocol: WireProtocol, alone: Window, shown: Window) -> float:
+def report(hz: float, protocol: WireProtocol, camera: bool, alone: Window, shown: Window) -> float:
     """Print one run's figures; the dashboard's share of CPU."""
     share = shown.cpu_per_s - alone.cpu_per_s
-    target = TARGETS[hz, protocol]
-    print(f"{hz:5g} Hz, {protocol} protocol")
+    target = TARGETS[hz, protocol, camera]
+    width, height, fps = CAMERA
+    source = "the simulator's" if SIM_HAS_CAMERA else "the bench's"
+    with_camera = f", camera {width}x{height} at {fps:g} fps ({source})" if camera else ""
+    print(f"{hz:5g} Hz, {protocol} protocol{with_camera}")
     print(
         f"{hz:5g} Hz  sim alone  cpu {alone.cpu_per_s:.3f} s/s, "
         f"{alone.rate('pushed'):.1f} frames/s sent, {alone.rate('frames'):.1f} read"
@@ -224,6 +307,11 @@ def report(hz: float, protocol: WireProtocol, alone: Window, shown: Window) -> f
         f"({shown.counts['refused']:g} refused by the link); {shown.rate('batches'):.1f} "
         f"batches/s, {shown.rate('repaints'):.1f} repaints/s"
     )
+    if camera:
+        print(
+            f"          camera frames/s: {shown.rate('camera_in'):.1f} received, "
+            f"{shown.rate('camera_drawn'):.1f} drawn (half blocks)"
+        )
     print(f"          {shown.rate('bytes') / 1000:.1f} kB/s of output to the terminal")
     growth = shown.rss_mb[-1] - shown.rss_mb[0]
     quarters = " ".join(f"{mb:.1f}" for mb in shown.rss_mb)
@@ -232,10 +320,12 @@ def report(hz: float, protocol: WireProtocol, alone: Window, shown: Window) -> f
     return share
 
 
-def profile(hz: float, seconds: float, headless: bool, top: int, protocol: WireProtocol) -> None:
+def profile(
+    hz: float, seconds: float, headless: bool, top: int, protocol: WireProtocol, camera: bool
+) -> None:
     """Profile `seconds` of the dashboard at `hz` and print where the time goes."""
     profiler = cProfile.Profile()
-    asyncio.run(dashboard(hz, seconds, headless, profiler, protocol))
+    asyncio.run(dashboard(hz, seconds, headless, profiler, protocol, camera))
     print(f"\n--- cProfile, {seconds:g} s at {hz:g} Hz ({protocol}): by own time ---")
     pstats.Stats(profiler, stream=sys.stdout).strip_dirs().sort_stats("tottime").print_stats(top)
     print("--- by cumulative time, asimov_cli and textual only ---")
@@ -263,6 +353,12 @@ def main() -> None:
         choices=[str(p) for p in WireProtocol],
         help="protocol --profile's robot speaks",
     )
+    parser.add_argument(
+        "--camera-only", action="store_true", help="only the camera run (cpu_camera)"
+    )
+    parser.add_argument(
+        "--profile-camera", action="store_true", help="--profile the camera run's set-up"
+    )
     parser.add_argument("--top", type=int, default=25, help="functions shown by --profile")
     args = parser.parse_args()
     terminal = "headless driver" if args.headless else "null terminal (ANSI encoded, discarded)"
@@ -273,22 +369,25 @@ def main() -> None:
         f"{SIZE[0]}x{SIZE[1]}, {terminal}"
     )
     shares, sampled = {}, 0.0
-    for hz, protocol in RUNS:
-        alone = asyncio.run(sim_alone(hz, args.baseline_seconds, protocol))
-        shown = asyncio.run(dashboard(hz, args.seconds, args.headless, protocol=protocol))
-        shares[hz, protocol] = report(hz, protocol, alone, shown)
+    runs = [run for run in RUNS if run[2]] if args.camera_only else RUNS
+    for hz, protocol, camera in runs:
+        alone = asyncio.run(sim_alone(hz, args.baseline_seconds, protocol, camera))
+        shown = asyncio.run(
+            dashboard(hz, args.seconds, args.headless, protocol=protocol, camera=camera)
+        )
+        shares[hz, protocol, camera] = report(hz, protocol, camera, alone, shown)
         sampled = max(sampled, *shown.rss_mb)
     # The kernel updates its high-water mark lazily: a sample can be a little higher.
     peak = max(sampled, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)  # KiB
     print(f"peak RSS {peak:.1f} MiB (the whole process's ru_maxrss, or the highest sample)")
     if args.profile > 0:
         protocol = WireProtocol(args.profile_protocol)
-        profile(args.profile_hz, args.profile, args.headless, args.top, protocol)
-    cloud, sdk = WireProtocol.CLOUD, WireProtocol.SDK
-    print(
-        f"cpu_10hz={shares[10.0, cloud]:.3f} cpu_200hz={shares[200.0, cloud]:.3f} "
-        f"cpu_200hz_sdk={shares[200.0, sdk]:.3f} rss_mb={peak:.1f}"
-    )
+        profile(
+            args.profile_hz, args.profile, args.headless, args.top, protocol, args.profile_camera
+        )
+    names = {run: name for run, name in zip(RUNS, FIGURES, strict=True)}
+    figures = " ".join(f"{names[run]}={share:.3f}" for run, share in shares.items())
+    print(f"{figures} rss_mb={peak:.1f}")
 
 
 if __name__ == "__main__":

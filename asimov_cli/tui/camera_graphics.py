@@ -31,7 +31,7 @@ def graphics_choice(environ: Mapping[str, str]) -> GraphicsChoice:
         if value == choice:
             return choice
     names = ", ".join(("auto", *GRAPHICS_CHOICES))
-    raise ValueError(f"{GRAPHICS_ENV} must be one of {names}; got {escape_control(value)!r}")
+    raise ValueError(f"{GRAPHICS_ENV} must be one of {names}; got '{escape_control(value)}'")
 
 
 def detect_graphics(choice: GraphicsChoice, *, terminal: bool) -> CameraGraphics:
@@ -41,9 +41,11 @@ def detect_graphics(choice: GraphicsChoice, *, terminal: bool) -> CameraGraphics
     """
     if choice == "halfblock" or (choice == "auto" and not terminal):
         return "halfblock"
-    import textual_image.renderable as renderable  # asks the terminal, once
-    import textual_image.widget  # noqa: F401 - measures the terminal's cells, once
-
+    try:
+        import textual_image.renderable as renderable  # asks the terminal, once
+        import textual_image.widget  # noqa: F401 - measures the terminal's cells, once
+    except Exception:  # e.g. a pty of 0x0 cells, which it divides by: half blocks then
+        return "halfblock"
     if choice != "auto":
         return choice
     if renderable.Image is renderable.SixelImage:

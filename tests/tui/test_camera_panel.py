@@ -13,8 +13,10 @@ from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 
+import pytest
 from textual.pilot import Pilot
 
+from asimov_cli.media.frames import VideoFrame
 from asimov_cli.motion.teleop import Teleop
 from asimov_cli.session.media import CameraOut
 from asimov_cli.session.session import RobotSession
@@ -22,8 +24,10 @@ from asimov_cli.sim import SimConfig, SimRobot, SimRunner
 from asimov_cli.transports.inprocess import InProcessLink
 from asimov_cli.tui.app import DashboardApp
 from asimov_cli.tui.board import Board
+from asimov_cli.tui.camera_state import CameraGraphics
 from asimov_cli.tui.help import HelpScreen
 from asimov_cli.tui.widgets.camera import CameraPanel
+from asimov_cli.wire.codec import now_us
 
 BOUND_S = 10.0
 SIZE = (120, 40)
@@ -185,3 +189,17 @@ async def test_the_help_screen_lists_c() -> None:
         assert isinstance(app.screen, HelpScreen)
         keys = [b for b in app.screen.bindings if b.key == "c"]
         assert keys and "camera" in keys[0].description
+
+
+@pytest.mark.parametrize("graphics", ["kitty", "sixel"])
+async def test_a_graphics_protocol_gets_the_frame_as_an_image(graphics: CameraGraphics) -> None:
+    board = Board()
+    app = DashboardApp(None, board, None, camera_panel=True, camera_graphics=graphics)
+    async with app.run_test(size=SIZE) as pilot:
+        board.camera.offer(VideoFrame(W, H, picture(7), now_us(), "front", 1), time.monotonic())
+        app.repaint()
+        await pilot.pause()
+        panel = app.query_one(CameraPanel)
+        assert panel.drawn == 1 and "front  64x48" in str(panel.caption.render())
+        image = panel.picture.query_one("#camera-image")
+        assert image.image.size == (W, H)  # type: ignore[attr-defined]

@@ -103,7 +103,7 @@ class GraphicsPicture(Widget):
         from textual_image.widget import SixelImage, TGPImage
 
         kind = SixelImage if self.graphics == "sixel" else TGPImage
-        self._image = kind()
+        self._image = kind(id="camera-image")
         yield self._image
 
     def set_frame(self, frame: VideoFrame, cols: int, rows: int) -> None:

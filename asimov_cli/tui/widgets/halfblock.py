@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from rich.color import Color
+from rich.color import Color, ColorType
+from rich.color_triplet import ColorTriplet
 from rich.segment import Segment
 from rich.style import Style
 from textual.strip import Strip
@@ -51,7 +52,7 @@ class HalfBlockRenderer:
         if style is None:
             if len(self._styles) >= MAX_STYLES:
                 self._styles.clear()
-            style = Style(color=_colour(top), bgcolor=_colour(bottom))
+            style = Style.from_color(_colour(top), _colour(bottom))  # 3x quicker than Style()
             self._styles[key] = style
         return style
 
@@ -76,4 +77,5 @@ class HalfBlockRenderer:
 
 
 def _colour(rgb: int) -> Color:
-    return Color.from_rgb(rgb >> 16, (rgb >> 8) & 0xFF, rgb & 0xFF)
+    triplet = ColorTriplet(rgb >> 16, (rgb >> 8) & 0xFF, rgb & 0xFF)
+    return Color(f"#{rgb:06x}", ColorType.TRUECOLOR, triplet=triplet)
