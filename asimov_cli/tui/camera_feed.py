@@ -85,6 +85,8 @@ class CameraFeed:
         """A frame from the link (on the loop thread): keep it, and when it really arrived."""
         # The link stamped its arrival; the handler may run a little later (newest-wins
         # delivery): the age counts from the stamp, on the app's clock.
+        if self._task is None:
+            return  # stopped: its subscription closes on the task's way out, nothing is kept
         lag_s = max(0.0, (now_us() - frame.received_us) / 1e6)
         self.state.offer(frame, self.clock() - lag_s)
 
