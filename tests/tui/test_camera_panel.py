@@ -69,7 +69,7 @@ async def dashboard(
 ) -> AsyncIterator[Cam]:
     link = InProcessLink()
     async with (
-        SimRunner(SimRobot(SimConfig()), link.robot),
+        SimRunner(SimRobot(SimConfig(camera_fps=0.0, mic_sample_rate=0)), link.robot),
         RobotSession(link.client) as session,
     ):
         teleop = None if view_only else Teleop(session)
