@@ -20,7 +20,6 @@ the robot.
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import logging
 from collections.abc import Callable, Coroutine
 from typing import IO, Any, Protocol
@@ -116,10 +115,10 @@ class MediaPump:
         tasks, self._tasks = self._tasks, []
         for task in tasks:
             task.cancel()
-        for task in tasks:
-            with contextlib.suppress(BaseException):
-                await task
-        self.speaker.close()
+        try:
+            await asyncio.gather(*tasks, return_exceptions=True)  # a crash was logged already
+        finally:
+            self.speaker.close()
 
     async def _camera_loop(self, camera: SimCamera, out: CameraOut, fps: float) -> None:
         loop = asyncio.get_running_loop()
