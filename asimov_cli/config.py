@@ -44,6 +44,7 @@ MIN_TIMEOUT_S = 0.1
 MIN_REPLAY_SPEED = 0.01
 MAX_REPLAY_SPEED = 1000.0
 MAX_TIMEOUT_S = 86_400.0
+MAX_RECORD_CAMERA_FPS = 120.0
 
 ENV_URL = "LIVEKIT_URL"
 ENV_TOKEN = "LIVEKIT_TOKEN"
@@ -92,6 +93,8 @@ class ConnectionFlags:
     replay_speed: str | None = None
     replay_loop: bool = False
     record: str | None = None
+    record_camera_fps: float | None = None  # None: not given (5 with --record)
+    record_audio: bool = True
     protocol: str | None = None
     allow_version_skew: bool = False
     udp: str | None = None  # the robot's address on its LAN (the UDP lane)
@@ -109,7 +112,9 @@ class ConnectionOptions:
     `sim_settings` are raw `KEY=VALUE` overrides of the simulator's SimConfig.
     `replay` is a recording to play as the robot (`replay_speed`: its pace, `math.inf`
     as fast as possible; `replay_loop`: start over at its end); `record` is an MCAP
-    file to record this session to. `protocol` is the one the robot must speak
+    file to record this session to, its camera at `record_camera_fps` (None: 5; 0: none)
+    and its microphone if `record_audio`; `camera` is the video track a verb's
+    `--camera` named (the recorder's too). `protocol` is the one the robot must speak
     (None: whichever its track says); `allow_version_skew` lets commands go to
     an SDK robot that reports another protocol version.
 
@@ -153,6 +158,9 @@ class ConnectionOptions:
     replay_speed: float = 1.0
     replay_loop: bool = False
     record: str | None = None
+    record_camera_fps: float | None = None
+    record_audio: bool = True
+    camera: str | None = None
     protocol: WireProtocol | None = None
     allow_version_skew: bool = False
     mode: str = "livekit"
@@ -206,7 +214,12 @@ def resolve_connection(
         options = _resolve_livekit(flags, env, profile_file)
     if flags.record is not None:
         options = dataclasses.replace(options, record=flags.record)
-    options = dataclasses.replace(options, allow_version_skew=flags.allow_version_skew)
+    options = dataclasses.replace(
+        options,
+        allow_version_skew=flags.allow_version_skew,
+        record_camera_fps=flags.record_camera_fps,
+        record_audio=flags.record_audio,
+    )
     if validate:
         validate_connection(options)
     return options
@@ -371,6 +384,12 @@ def validate_connection(options: ConnectionOptions) -> None:
                 f"{name} must be a positive number of seconds "
                 f"({MIN_TIMEOUT_S:g} to {MAX_TIMEOUT_S:g}), got {value:g}"
             )
+    fps = options.record_camera_fps
+    if fps is not None and not 0 <= fps <= MAX_RECORD_CAMERA_FPS:
+        raise UsageError(f"--record-camera-fps must be 0 to {MAX_RECORD_CAMERA_FPS:g}, got {fps:g}")
+    if not options.record and (fps is not None or not options.record_audio):
+        given = "--record-camera-fps" if fps is not None else "--no-record-audio"
+        raise UsageError(f"{given} only applies with --record (or `asimov record`)")
     if options.sim or options.replay or options.manager or options.mode == "udp":
         return  # a manager's answer is checked when it comes (asimov_cli.access.manager)
     if not options.url:

@@ -192,6 +192,8 @@ def _owners(
         discovery_timeout=or_default(flags.discovery_timeout, DEFAULT_DISCOVERY_TIMEOUT_S),
         rejoin_timeout=or_default(flags.rejoin_timeout, DEFAULT_REJOIN_TIMEOUT_S),
         record=flags.record,
+        record_camera_fps=flags.record_camera_fps,
+        record_audio=flags.record_audio,
         protocol=parse_protocol(flags.protocol or env.get(ENV_PROTOCOL)),
         allow_version_skew=flags.allow_version_skew,
     )

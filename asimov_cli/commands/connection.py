@@ -2,7 +2,8 @@
 
 `--sim` runs the simulated robot in this process, joined to the session by an
 in-process link; `--replay` plays a recording; anything else is a LiveKit room.
-`--record` adds a recorder to any of them. The simulator, the recorder and
+`--record` adds a recorder to any of them (with the camera and microphone
+when the link carries them). The simulator, the recorder and
 LiveKit are imported only here, inside `open_session`, so `asimov --help`
 loads none of them.
 """
@@ -23,6 +24,7 @@ from asimov_cli.session.errors import UsageError
 from asimov_cli.wire.protocols import WireProtocol
 
 if TYPE_CHECKING:
+    from asimov_cli.recording.media import MediaRecorder
     from asimov_cli.recording.writer import Recorder
     from asimov_cli.session.session import RobotSession
     from asimov_cli.session.transport import Transport
@@ -66,6 +68,7 @@ async def open_session(options: ConnectionOptions) -> AsyncIterator[RobotSession
         if recorder is not None:
             recorder.on_failure = session.report_fault
             _describe_recording(recorder, transport, sim_settings)
+            await stack.enter_async_context(_media_recorder(recorder, transport, options))
         yield session
 
 
@@ -281,6 +284,22 @@ def _recorder(path: str) -> Recorder:
 
     # The robot's protocol is known once the transport opened: _describe_recording tells it.
     return Recorder.create(Path(path), protocol=None)
+
+
+def _media_recorder(
+    recorder: Recorder, transport: Transport, options: ConnectionOptions
+) -> MediaRecorder:
+    """The camera and microphone for the recording, in the background (never waited for)."""
+    from asimov_cli.recording.media import DEFAULT_CAMERA_FPS, MediaRecorder
+
+    fps = options.record_camera_fps
+    return MediaRecorder(
+        recorder,
+        transport.media,
+        camera=options.camera,
+        camera_fps=DEFAULT_CAMERA_FPS if fps is None else fps,
+        audio=options.record_audio,
+    )
 
 
 def _describe_recording(

@@ -55,6 +55,32 @@ Record = Annotated[
         rich_help_panel=RECORDING,
     ),
 ]
+RecordCameraFps = Annotated[
+    float | None,
+    typer.Option(
+        "--record-camera-fps",
+        metavar="N",
+        help="With --record: the robot's camera at most N frames a second, as JPEGs "
+        "(0: no camera). Default: 5.",
+        rich_help_panel=RECORDING,
+    ),
+]
+NoRecordAudio = Annotated[
+    bool,
+    typer.Option(
+        "--no-record-audio",
+        help="With --record: leave the robot's microphone out of the recording.",
+        rich_help_panel=RECORDING,
+    ),
+]
+Camera = Annotated[
+    str | None,
+    typer.Option(
+        "--camera",
+        metavar="NAME",
+        help="Which of the robot's video tracks, by name (default: its first).",
+    ),
+]
 Replay = Annotated[
     str | None,
     typer.Option(
@@ -326,7 +352,11 @@ def defer_error(ctx: typer.Context, error: AsimovError) -> None:
 
 
 def connection_options(
-    ctx: typer.Context, *, sends_commands: bool = False, needs_state: bool = True
+    ctx: typer.Context,
+    *,
+    sends_commands: bool = False,
+    needs_state: bool = True,
+    camera: str | None = None,
 ) -> ConnectionOptions:
     """The ConnectionOptions the root callback stored for this invocation.
 
@@ -334,7 +364,8 @@ def connection_options(
     here with its one-line error and exit code 2, as does a command that
     `sends_commands` given a recording (`--replay`) as its robot. A command
     that only sends (`asimov stop`) clears `needs_state`: on the UDP lane it
-    then leaves the state port to whoever holds it.
+    then leaves the state port to whoever holds it. `camera` is the verb's
+    `--camera`: `--record` then records that video track too.
     """
     from asimov_cli.config import ConnectionOptions
 
@@ -351,11 +382,11 @@ def connection_options(
                 f"`asimov {ctx.info_name}` sends commands and {options.target} "
                 "cannot take any; nothing was sent"
             )
-    if sends_commands or not needs_state:
+    if sends_commands or not needs_state or camera is not None:
         import dataclasses
 
         # An observe credential is refused once the manager says so, before the join.
         options = dataclasses.replace(
-            options, sends_commands=sends_commands, needs_state=needs_state
+            options, sends_commands=sends_commands, needs_state=needs_state, camera=camera
         )
     return options

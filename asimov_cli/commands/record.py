@@ -17,11 +17,12 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from asimov_cli.commands.connection import open_session
-from asimov_cli.commands.options import connection_options
+from asimov_cli.commands.options import Camera, connection_options
 from asimov_cli.commands.output import stderr_console, user_errors, write_line
 from asimov_cli.commands.signals import run_motion, signal_received
 from asimov_cli.config import ConnectionOptions
 from asimov_cli.model.text import escape_control
+from asimov_cli.recording.format import CAMERA_TOPIC, MICROPHONE_TOPIC
 from asimov_cli.session.errors import UsageError
 from asimov_cli.wire.protocols import WireProtocol
 
@@ -52,20 +53,38 @@ def record(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print what was recorded as one JSON object.")
     ] = False,
+    camera: Camera = None,
+    camera_fps: Annotated[
+        float | None,
+        typer.Option(
+            "--record-camera-fps",
+            metavar="N",
+            help="The robot's camera at most N frames a second, as JPEGs (0: none). Default: 5.",
+        ),
+    ] = None,
+    no_audio: Annotated[
+        bool, typer.Option("--no-record-audio", help="Leave the robot's microphone out.")
+    ] = False,
 ) -> None:
     """Record the robot's telemetry and system events to an MCAP file until Ctrl-C.
 
-    The file opens in Foxglove and the `mcap` CLI, and plays back with
+    The robot's camera (JPEGs, 5 a second) and microphone go in too, when its
+    link carries them. The file opens in Foxglove and the `mcap` CLI, and plays back with
     `asimov --replay FILE.mcap tail telemetry` (or stats, alerts, diag, dashboard).
     Ctrl-C, SIGTERM and --duration end it with a complete file (exit 0).
     """
-    options = connection_options(ctx)
+    options = connection_options(ctx, camera=camera)
     with user_errors():
         if options.record:
             raise UsageError("`asimov record FILE` already records: leave out --record")
         if options.replay:
             raise UsageError("--replay plays a recording; `asimov record` records a robot")
-    recording = dataclasses.replace(options, record=str(file))
+    recording = dataclasses.replace(
+        options,
+        record=str(file),
+        record_camera_fps=options.record_camera_fps if camera_fps is None else camera_fps,
+        record_audio=options.record_audio and not no_audio,
+    )
     run_motion(_record(recording, duration, as_json))
 
 
@@ -127,7 +146,13 @@ def _counts(recorder: Recorder) -> str:
         if sdk
         else f"{recorder.frames} telemetry frames, {recorder.counts['events']} events"
     )
-    return f"{flows}, {recorder.size / 1024:.1f} KiB to {escape_control(str(recorder.path))}"
+    media = ""
+    if recorder.counts[CAMERA_TOPIC]:
+        media += f", {recorder.counts[CAMERA_TOPIC]} camera frames"
+    if recorder.counts[MICROPHONE_TOPIC]:
+        media += f", {recorder.seconds[MICROPHONE_TOPIC]:.1f} s of audio"
+    path = escape_control(str(recorder.path))
+    return f"{flows}{media}, {recorder.size / 1024:.1f} KiB to {path}"
 
 
 def _summary(recorder: Recorder, elapsed: float, ended: str, as_json: bool) -> None:
@@ -140,6 +165,8 @@ def _summary(recorder: Recorder, elapsed: float, ended: str, as_json: bool) -> N
                     "telemetry": recorder.frames,
                     "events": recorder.counts["events"],
                     "commands": recorder.counts["commands"],
+                    "camera_frames": recorder.counts[CAMERA_TOPIC],
+                    "audio_s": round(recorder.seconds[MICROPHONE_TOPIC], 3),
                     "bytes": recorder.size,
                     "duration_s": round(elapsed, 3),
                     "ended_by": ended,

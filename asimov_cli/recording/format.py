@@ -25,6 +25,21 @@ recorded (robot identity, room, source, `protocol`, asimov version); `sim`
 holds the simulator's settings when the source was `--sim`. A file holds one
 protocol's topics; one from before the SDK protocol has no `protocol` key and
 is cloud.
+
+The robot's camera and microphone, when its link carries them (either protocol):
+
+| topic         | schema (protobuf)          | log time                 | publish time        |
+|---------------|----------------------------|--------------------------|---------------------|
+| `/camera`     | `foxglove.CompressedImage` | when the frame came      | the same            |
+| `/microphone` | `foxglove.RawAudio`        | when its last audio came | its first sample's  |
+
+Their schemas are Foxglove's own (`foxglove-schemas-protobuf`), so Foxglove's
+Image panel shows them. A `/camera` image is a JPEG of one frame
+(`frame_id`: the video track's name), at most `camera_fps` a second; a
+`/microphone` message is about 100 ms of the track's int16 PCM as it came
+(`pcm-s16`, its rate and channel count). Each channel's metadata names its
+track; metadata record `media` says what was recorded (track names, the
+frame limit, the counts) once the recording ends.
 """
 
 from __future__ import annotations
@@ -61,10 +76,21 @@ PROTOCOL_SCHEMAS: dict[WireProtocol, dict[str, str]] = {
 FRAMES_TOPIC = {WireProtocol.CLOUD: TELEMETRY_TOPIC, WireProtocol.SDK: STATE_TOPIC}
 """The topic of the robot's telemetry frames (EdgeTelemetry or RobotState) per protocol."""
 
+CAMERA_TOPIC = "/camera"
+MICROPHONE_TOPIC = "/microphone"
+MEDIA_SCHEMA_NAMES = {
+    CAMERA_TOPIC: "foxglove.CompressedImage",
+    MICROPHONE_TOPIC: "foxglove.RawAudio",
+}
+"""The camera's and microphone's topics and their (Foxglove) schemas, in either protocol."""
+TRACK_KEY = "track"
+"""The key of a media channel's metadata that names its track on the robot's link."""
+
 MESSAGE_ENCODING = "protobuf"
 
 ASIMOV_METADATA = "asimov"
 SIM_METADATA = "sim"
+MEDIA_METADATA = "media"
 PROTOCOL_KEY = "protocol"
 """The key of the `asimov` metadata that names the protocol: `cloud` or `sdk`."""
 
@@ -88,16 +114,28 @@ def protocol_of_channel(topic: str, schema_name: str) -> WireProtocol | None:
 
 @functools.cache
 def file_descriptor_set(schema_name: str) -> bytes:
-    """The maker's .proto that defines `schema_name` (and its imports) as a FileDescriptorSet."""
+    """The .proto that defines `schema_name` (and its imports) as a FileDescriptorSet.
+
+    The maker's for asimov's topics, Foxglove's for the camera and microphone.
+    """
     from mcap_protobuf.schema import build_file_descriptor_set
 
     return build_file_descriptor_set(_maker_class(schema_name)).SerializeToString()
 
 
+def is_media_channel(topic: str, schema_name: str) -> bool:
+    """True for the camera's or microphone's channel, with the schema it must have."""
+    return MEDIA_SCHEMA_NAMES.get(topic) == schema_name
+
+
 def _maker_class(schema_name: str) -> Any:
     from asimov_protocol.v1 import asimov_command_pb2, asimov_state_pb2, edge_cloud_pb2
+    from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
+    from foxglove_schemas_protobuf.RawAudio_pb2 import RawAudio
 
     return {
+        "foxglove.CompressedImage": CompressedImage,
+        "foxglove.RawAudio": RawAudio,
         "menlo.edge.EdgeTelemetry": edge_cloud_pb2.EdgeTelemetry,
         "menlo.edge.EdgeEvent": edge_cloud_pb2.EdgeEvent,
         "menlo.edge.CloudCommand": edge_cloud_pb2.CloudCommand,

@@ -12,7 +12,13 @@ from before the SDK protocol). A file with both protocols' channels, or
 whose metadata names another protocol than its channels, is refused
 (BadRecording) when that is read. `read_protocol` reads a complete file's
 summary (every channel), or a file cut short up to its first message (where
-asimov's own files have all their channels).
+asimov's own files have all their protocol's channels).
+
+The camera's and microphone's channels (`/camera`, `/microphone`, format.py)
+are read in either protocol: `media_channels` holds those read so far, each
+with its metadata (its track). `read_outline` gives them with the protocol:
+all of them from a complete file's summary; from a file cut short, none
+(they come after its first message; the replay finds them as it plays).
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ import os
 import struct
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, NamedTuple
 
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Footer, McapRecord, Message, Metadata, Schema
@@ -32,6 +38,7 @@ from asimov_cli.recording.format import (
     MESSAGE_ENCODING,
     PROTOCOL_KEY,
     RecordedMessage,
+    is_media_channel,
     protocol_of_channel,
 )
 from asimov_cli.session.errors import BadRecording
@@ -53,6 +60,8 @@ class RecordingReader:
         self.messages_read = 0
         # The asimov channels read so far: (topic, the protocol whose schema it has).
         self.channels: list[tuple[str, WireProtocol]] = []
+        # The camera's and microphone's channels read so far: topic -> the channel's metadata.
+        self.media_channels: dict[str, dict[str, str]] = {}
         self._stream = _open(path)
 
     @property
@@ -134,9 +143,14 @@ class RecordingReader:
 
     def _take_channel(self, channel: Channel, schema_name: str) -> bool:
         """True for one of asimov's channels, with the schema it must have (noted and checked)."""
-        protocol = protocol_of_channel(channel.topic, schema_name)
-        if protocol is None or channel.message_encoding != MESSAGE_ENCODING:
+        if channel.message_encoding != MESSAGE_ENCODING:
             return False  # foreign data is skipped
+        if is_media_channel(channel.topic, schema_name):
+            self.media_channels.setdefault(channel.topic, dict(channel.metadata))
+            return True
+        protocol = protocol_of_channel(channel.topic, schema_name)
+        if protocol is None:
+            return False
         if (channel.topic, protocol) not in self.channels:
             self.channels.append((channel.topic, protocol))
         self._check_protocols()
@@ -167,16 +181,33 @@ class RecordingReader:
                 )
 
 
-def read_protocol(path: Path) -> WireProtocol:
-    """The protocol of the recording at `path`: from its summary, else up to its first message.
+class Outline(NamedTuple):
+    """What a recording holds, read at open: its protocol and media channels (topic -> metadata).
+
+    `indexed`: read from the file's summary, so `media` is all of them.
+    """
+
+    protocol: WireProtocol
+    media: dict[str, dict[str, str]]
+    indexed: bool
+
+
+def read_outline(path: Path) -> Outline:
+    """The protocol and media of the recording at `path`: its summary, else up to its first message.
 
     BadRecording for a file that is not MCAP, or mixes the protocols in what was read.
     """
     with RecordingReader(path) as reader:
-        if not reader.read_summary():
+        indexed = reader.read_summary()
+        if not indexed:
             for _message in reader.messages():
                 break
-        return reader.protocol
+        return Outline(reader.protocol, dict(reader.media_channels), indexed)
+
+
+def read_protocol(path: Path) -> WireProtocol:
+    """The protocol of the recording at `path` (read_outline's)."""
+    return read_outline(path).protocol
 
 
 class _StrictStreamReader(StreamReader):

@@ -14,7 +14,10 @@ SDK's. A recorder made with `protocol=None` holds what it is given until
 `set_protocol` names it (frames can arrive while the transport is still
 opening), then writes it all, in order; one never told writes no messages.
 Which protocol a payload belongs to comes from the recorder's protocol, never
-from the type of the decoded message the tap is also given.
+from the type of the decoded message the tap is also given. The camera and
+microphone channels (`/camera`, `/microphone`) are the same in both protocols:
+`open_media_channel` registers one when its track is found, `add_media` writes
+to it (asimov_cli/recording/media.py encodes what goes there).
 
 Chunks are zstd-compressed and closed every `flush_interval` seconds, and
 fsync'd in a worker thread (a slow disk never holds up the event loop, which
@@ -31,7 +34,7 @@ import asyncio
 import contextlib
 import os
 import time
-from collections import Counter, deque
+from collections import Counter, defaultdict, deque
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import TracebackType
@@ -45,6 +48,7 @@ from asimov_cli.recording.format import (
     COMMANDS_TOPIC,
     EVENTS_TOPIC,
     FRAMES_TOPIC,
+    MEDIA_SCHEMA_NAMES,
     MESSAGE_ENCODING,
     PROTOCOL_SCHEMAS,
     file_descriptor_set,
@@ -88,6 +92,7 @@ class Recorder:
         self.protocol: WireProtocol | None = None  # set by set_protocol
         self.flush_interval = flush_interval
         self.counts: Counter[str] = Counter()
+        self.seconds: defaultdict[str, float] = defaultdict(float)  # of audio, per topic
         self.failure: RecordingFailed | None = None
         # Told of a failure found outside a tap call (the flush timer): the session's fault.
         self.on_failure: Callable[[AsimovError], None] | None = None
@@ -176,6 +181,39 @@ class Recorder:
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """One metadata record (text keys and values), e.g. who was recorded."""
         self._guarded(lambda: self._writer.add_metadata(name, dict(data)))
+
+    def open_media_channel(self, topic: str, metadata: Mapping[str, str]) -> None:
+        """Register the camera's or microphone's channel (`topic`), once; its metadata."""
+        if topic in self._channels:
+            return
+        name = MEDIA_SCHEMA_NAMES[topic]
+
+        def register() -> None:
+            schema = self._writer.register_schema(name, MESSAGE_ENCODING, file_descriptor_set(name))
+            self._channels[topic] = self._writer.register_channel(
+                topic, MESSAGE_ENCODING, schema_id=schema, metadata=dict(metadata)
+            )
+
+        self._guarded(register)
+
+    def add_media(
+        self, topic: str, payload: bytes, log_us: int, publish_us: int, *, seconds: float = 0.0
+    ) -> None:
+        """One message on a media channel `open_media_channel` registered (audio: `seconds`)."""
+
+        def add() -> None:
+            self._sequences[topic] += 1
+            self._writer.add_message(
+                self._channels[topic],
+                log_time=log_us * 1000,
+                data=payload,
+                publish_time=_publish_time_ns(publish_us, log_us),
+                sequence=self._sequences[topic] & 0xFFFFFFFF,
+            )
+            self.counts[topic] += 1
+            self.seconds[topic] += seconds
+
+        self._guarded(add)
 
     def on_telemetry(self, payload: bytes, received_us: int, message: object) -> None:
         """Tap: one telemetry frame (EdgeTelemetry or RobotState) as received."""

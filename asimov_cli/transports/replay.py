@@ -14,6 +14,10 @@ metadata, else its channels; a file from before the SDK protocol is cloud. A
 file that mixes the two is refused (BadRecording), at open when that shows
 before its first message, else when the replay reaches it.
 
+The recorded camera frames and microphone audio (`/camera`, `/microphone`)
+play on the same timeline, to the readers of `media` (replay_media.py); a
+JPEG is decoded in a worker thread, and only while someone watches.
+
 A recording takes no commands: `send_command` raises ReadOnlySource.
 """
 
@@ -21,6 +25,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 import math
 import time
 from collections.abc import Awaitable, Callable
@@ -28,15 +33,24 @@ from pathlib import Path
 
 from asimov_cli.recording.format import (
     ASIMOV_METADATA,
+    CAMERA_TOPIC,
     EVENTS_TOPIC,
+    MEDIA_SCHEMA_NAMES,
+    MICROPHONE_TOPIC,
     PROTOCOL_KEY,
     STATE_TOPIC,
     TELEMETRY_TOPIC,
+    RecordedMessage,
 )
-from asimov_cli.recording.reader import RecordingReader, read_protocol
+from asimov_cli.recording.media_codec import decode_audio, decode_frame
+from asimov_cli.recording.reader import RecordingReader, read_outline
 from asimov_cli.session.errors import BadRecording, ReadOnlySource
+from asimov_cli.session.media import MediaLink
 from asimov_cli.session.transport import Transport, TransportSink
+from asimov_cli.transports.replay_media import ReplayMedia
 from asimov_cli.wire.protocols import WireProtocol
+
+log = logging.getLogger(__name__)
 
 # The replay starts when the command opens its first stream (at most this long after opening),
 READERS_WAIT_S = 10.0
@@ -48,6 +62,7 @@ MAX_BACKLOG = 16
 MAX_BACKLOG_WAIT_S = 1.0
 # The topics played, each to the sink's method for it; `commands` (what the client sent) is not.
 _FRAME_TOPICS = (TELEMETRY_TOPIC, STATE_TOPIC)
+_PLAYED = frozenset((*_FRAME_TOPICS, EVENTS_TOPIC, *MEDIA_SCHEMA_NAMES))
 
 
 class ReplayTransport(Transport):
@@ -73,6 +88,8 @@ class ReplayTransport(Transport):
         self._reader: RecordingReader | None = None  # the pass being played, or the last
         self._player: asyncio.Task[None] | None = None
         self._protocol = WireProtocol.CLOUD
+        self._media: ReplayMedia | None = None
+        self._bad_media_noted = False
 
     @property
     def protocol(self) -> WireProtocol:
@@ -87,6 +104,11 @@ class ReplayTransport(Transport):
     def is_recording(self) -> bool:
         return True
 
+    @property
+    def media(self) -> MediaLink | None:
+        """The recorded camera and microphone (replay_media.py), once open."""
+        return self._media
+
     def metadata(self) -> dict[str, str]:
         """The recording's own `asimov` metadata, once read, and the file."""
         recorded = self._reader.metadata.get(ASIMOV_METADATA, {}) if self._reader else {}
@@ -99,7 +121,9 @@ class ReplayTransport(Transport):
 
     async def open(self, sink: TransportSink) -> None:
         # BadRecording for a missing or non-MCAP file, or one that mixes the protocols.
-        self._protocol = read_protocol(self.path)
+        outline = read_outline(self.path)
+        self._protocol = outline.protocol
+        self._media = ReplayMedia(self.description, outline.media, complete=outline.indexed)
         self._reader = RecordingReader(self.path)
         self._player = asyncio.create_task(self._play(sink, self._reader))
 
@@ -125,6 +149,8 @@ class ReplayTransport(Transport):
                 sink.on_link_lost(error)
                 return
             reader.close()
+            if self._media is not None:
+                self._media.ended()
             if reader.damage is not None:
                 sink.on_link_lost(BadRecording(f"{self.path}: {reader.damage}"))
                 return
@@ -139,7 +165,7 @@ class ReplayTransport(Transport):
         played = 0
         start_log_ns = start_mono = 0.0
         for message in reader.messages():
-            if message.topic not in _FRAME_TOPICS and message.topic != EVENTS_TOPIC:
+            if message.topic not in _PLAYED:
                 continue
             if math.isinf(self.speed):
                 await self._keep_pace_with_readers(sink)
@@ -153,18 +179,46 @@ class ReplayTransport(Transport):
             received_us = message.log_time_ns // 1000
             if message.topic in _FRAME_TOPICS:
                 sink.on_telemetry(message.data, received_us)
-            else:
+            elif message.topic == EVENTS_TOPIC:
                 sink.on_event(message.data, received_us)
+            else:
+                await self._play_media(message, reader)
             played += 1
         return played
+
+    async def _play_media(self, message: RecordedMessage, reader: RecordingReader) -> None:
+        """One recorded frame or block of audio, to the readers there are (none: not decoded)."""
+        media = self._media
+        assert media is not None  # set by open
+        if not media.knows(message.topic):  # a file cut short: its channels come as they come
+            media.found(message.topic, reader.media_channels.get(message.topic, {}))
+        received_us = message.log_time_ns // 1000
+        try:
+            if message.topic == CAMERA_TOPIC and media.watchers:
+                frame = await asyncio.to_thread(
+                    decode_frame, message.data, received_us=received_us, sequence=0
+                )
+                media.deliver_frame(frame)
+            elif message.topic == MICROPHONE_TOPIC and media.listeners:
+                track = media.track(MICROPHONE_TOPIC)
+                chunk = decode_audio(message.data, received_us=received_us, track=track)
+                media.deliver_audio(chunk)
+        except Exception as error:  # a message asimov did not write: skipped, said once
+            if not self._bad_media_noted:
+                self._bad_media_noted = True
+                log.warning("%s: a %s message skipped: %s", self.path, message.topic, error)
 
     async def _wait_for_readers(self, sink: TransportSink) -> None:
         """Start once the command reads: a recording's first frames must not go unseen."""
         give_up = self._monotonic() + READERS_WAIT_S
-        while sink.readers() == 0 and self._monotonic() < give_up:
+        while not self._has_readers(sink) and self._monotonic() < give_up:
             await asyncio.sleep(0.001)
         # The command's other streams open alongside its first (diag reads both).
         await asyncio.sleep(READERS_GRACE_S)
+
+    def _has_readers(self, sink: TransportSink) -> bool:
+        """Someone reads the telemetry or events, or watches the camera or microphone."""
+        return sink.readers() > 0 or (self._media is not None and self._media.readers > 0)
 
     async def _keep_pace_with_readers(self, sink: TransportSink) -> None:
         await asyncio.sleep(0)  # let every reader run once per message
