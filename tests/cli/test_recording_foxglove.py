@@ -14,6 +14,9 @@ them the tests skip, except under CI=true, where they fail.
 
 from __future__ import annotations
 
+import asyncio
+import base64
+import io
 import json
 import os
 import shutil
@@ -24,14 +27,26 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from asimov_protocol.v1 import edge_cloud_pb2 as maker
 from cli_helpers import FAST, Run, spawn
+from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
+from foxglove_schemas_protobuf.RawAudio_pb2 import RawAudio
 from google.protobuf.descriptor import FieldDescriptor
 from google.protobuf.message import Message
 from mcap.reader import make_reader
+from PIL import Image
 
-from asimov_cli.recording.format import COMMANDS_TOPIC, EVENTS_TOPIC, SCHEMA_NAMES, TELEMETRY_TOPIC
+from asimov_cli.recording.format import (
+    CAMERA_TOPIC,
+    COMMANDS_TOPIC,
+    EVENTS_TOPIC,
+    MEDIA_SCHEMA_NAMES,
+    MICROPHONE_TOPIC,
+    SCHEMA_NAMES,
+    TELEMETRY_TOPIC,
+)
 from asimov_cli.recording.reader import RecordingReader
 
 FOXGLOVE_DIR = Path(__file__).resolve().parents[1] / "foxglove"
@@ -41,6 +56,8 @@ MAKER_TYPES: dict[str, type[Message]] = {
     TELEMETRY_TOPIC: maker.EdgeTelemetry,
     EVENTS_TOPIC: maker.EdgeEvent,
     COMMANDS_TOPIC: maker.CloudCommand,
+    CAMERA_TOPIC: CompressedImage,  # Foxglove's own classes for the camera and microphone
+    MICROPHONE_TOPIC: RawAudio,
 }
 JOINTS = 25
 MAGIC = b"\x89MCAP0\r\n"
@@ -93,7 +110,8 @@ def _as_protobufjs(message: Message) -> dict[str, Any]:
     """`message` as protobufjs's toObject({defaults, longs: String, enums: String}) makes it.
 
     Field names as in the .proto; 64-bit integers as decimal strings; enums by
-    name; an unset sub-message null; of a oneof only the member that is set.
+    name; bytes as base64; an unset sub-message null; of a oneof only the member
+    that is set.
     """
     out: dict[str, Any] = {}
     for field in message.DESCRIPTOR.fields:
@@ -125,6 +143,8 @@ def _scalar(field: FieldDescriptor, value: Any) -> Any:
         return str(value)
     if field.type == FieldDescriptor.TYPE_FLOAT:
         return _float32(value)
+    if field.type == FieldDescriptor.TYPE_BYTES:
+        return base64.b64encode(value).decode()
     return value
 
 
@@ -152,6 +172,9 @@ def _assert_decoded_like_maker(found: Found, payload: bytes) -> None:
     topic, decoded = found["topic"], found["message"]
     expected: Any = MAKER_TYPES[topic].FromString(payload)
     assert "error" not in found, found["error"]
+    if topic in MEDIA_SCHEMA_NAMES:
+        assert decoded == _as_protobufjs(expected)
+        return
     assert decoded["sequence"] == expected.sequence
     assert decoded["timestamp_us"] == str(expected.timestamp_us)
     if topic == TELEMETRY_TOPIC:
@@ -171,7 +194,8 @@ def test_a_walk_recording_opens_in_foxglove_and_decodes_as_the_makers_classes(
     run: Run, node: str, tmp_path: Path
 ) -> None:
     path = tmp_path / "walk.mcap"
-    result = run(*FAST, "--record", str(path), "walk", "--vx", "0.2", "--duration", "1")
+    media_off = ("--record-camera-fps", "0", "--no-record-audio")  # telemetry alone here
+    result = run(*FAST, "--record", str(path), *media_off, "walk", "--vx", "0.2", "--duration", "1")
     assert result.exit_code == 0, result.stderr
 
     status, found, stderr = read_with_foxglove(node, path)
@@ -191,7 +215,7 @@ def test_a_walk_recording_opens_in_foxglove_and_decodes_as_the_makers_classes(
             assert channel["messageEncoding"] == "protobuf"
             assert channel["schemaEncoding"] == "protobuf"
             assert channel["schemaName"] == SCHEMA_NAMES[topic]
-        assert {m["name"] for m in reader["metadata"]} == {"asimov", "sim"}
+        assert {m["name"] for m in reader["metadata"]} == {"asimov", "sim", "media"}
         asimov = next(m["metadata"] for m in reader["metadata"] if m["name"] == "asimov")
         assert asimov["source"] == "sim" and asimov["protocol"] == "cloud"
     assert stream["complete"] and stream["error"] is None and stream["bytesRemaining"] == 0
@@ -284,6 +308,115 @@ def test_an_sdk_recording_opens_in_foxglove_and_decodes_as_the_makers_classes(
             assert keyed[key]["publishTime"] == str(publish_time) == decoded["timestamp_us"] + "000"
     first = _by_key(found["indexed"]["messages"])[(STATE_TOPIC, 1)]["message"]
     assert first["current_mode"] == "CONTROL_MODE_STAND" and first["battery"]["soc_percent"] == 80.5
+
+
+W, H, RATE = 320, 240, 16_000
+
+
+def _picture(n: int) -> bytes:
+    """A 320x240 test picture that differs with `n`."""
+    y, x = np.mgrid[0:H, 0:W]
+    rgb = np.stack([x * 255 // W, y * 255 // H, np.full_like(x, (n * 50) % 256)], axis=-1)
+    rgb[(n * 20) % H : (n * 20) % H + 30, :, :] = 240
+    return rgb.astype(np.uint8).tobytes()
+
+
+async def _record_media(path: Path, frames: int, chunks: int) -> tuple[list[bytes], bytes]:
+    """A recording of pushed camera frames (every 50 ms) and 20 ms audio chunks, and no robot.
+
+    The camera and microphone are the in-process link's, pushed here; the
+    recorder subscribes to them as `--record` does (asimov_cli/recording/media.py).
+    """
+    from asimov_cli.recording.media import MediaRecorder
+    from asimov_cli.recording.writer import Recorder
+    from asimov_cli.transports.inprocess import InProcessLink
+
+    link = InProcessLink()
+    camera = await link.robot.media.open_camera("front", W, H)
+    mic = await link.robot.media.open_microphone("microphone", RATE, 1)
+    pictures = [_picture(n) for n in range(frames)]
+    sound = (np.arange(320 * chunks) % 2000 - 1000).astype("<i2").tobytes()
+    recorder = Recorder.create(path, protocol=None)  # no robot: media channels alone
+    recorder.add_metadata("asimov", {"source": "test"})
+    async with recorder, MediaRecorder(recorder, link.client.media, camera_fps=10):
+        while not (camera.watched and mic.heard):
+            await asyncio.sleep(0.005)
+        for n in range(max(frames, chunks)):
+            if n < frames:
+                camera.push(pictures[n], W, H)
+            if n < chunks:
+                await mic.push(sound[n * 640 : (n + 1) * 640])
+            await asyncio.sleep(0.05)
+    return pictures, sound
+
+
+def _matches(jpeg: bytes, pictures: list[bytes]) -> int:
+    """Which of `pictures` the JPEG is (Pillow decodes it), within JPEG's loss."""
+    with Image.open(io.BytesIO(jpeg)) as image:
+        got = np.asarray(image.convert("RGB"), dtype=np.int16)
+    errors = [
+        float(np.abs(got - np.frombuffer(p, np.uint8).reshape(H, W, 3)).mean()) for p in pictures
+    ]
+    best = min(range(len(pictures)), key=errors.__getitem__)
+    assert errors[best] < 4.0, errors
+    return best
+
+
+async def test_the_camera_and_microphone_open_in_foxglove_as_its_own_image_and_audio(
+    node: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "media.mcap"
+    pictures, sound = await _record_media(path, frames=8, chunks=12)
+
+    status, found, stderr = read_with_foxglove(node, path)
+    assert status == 0, stderr
+    assert found["decodeErrors"] == []
+    python = _python_messages(path)
+    counts = Counter(topic for topic, _ in python)
+    assert counts[CAMERA_TOPIC] >= 2 and counts[MICROPHONE_TOPIC] >= 2
+    for reader in (found["indexed"], found["stream"]):
+        channels = {c["topic"]: c for c in reader["channels"]}
+        assert {t: c["schemaName"] for t, c in channels.items()} == MEDIA_SCHEMA_NAMES
+        assert channels[CAMERA_TOPIC]["metadata"] == {"track": "front"}
+        assert channels[MICROPHONE_TOPIC]["metadata"] == {
+            "track": "microphone",
+            "sample_rate": "16000",
+            "channels": "1",
+        }
+        assert reader["counts"] == dict(counts)
+        keyed = _by_key(reader["messages"])
+        assert set(keyed) == set(python)
+        for key, (log_time, publish_time, payload) in python.items():
+            message = keyed[key]
+            assert (message["logTime"], message["publishTime"]) == (
+                str(log_time),
+                str(publish_time),
+            )
+            _assert_decoded_like_maker(message, payload)  # as Foxglove's own Python classes
+        # The camera: JPEGs of the frames pushed, 320x240 by their own SOF marker, in order.
+        images = sorted((k[1], m) for k, m in keyed.items() if k[0] == CAMERA_TOPIC)
+        for _, image in images:
+            assert image["media"] == {
+                "format": "jpeg",
+                "frameId": "front",
+                "bytes": image["media"]["bytes"],
+                "width": W,
+                "height": H,
+            }
+            stamp = image["message"]["timestamp"]
+            assert f"{int(stamp['seconds']) * 10**9 + stamp['nanos']}" == image["logTime"]
+        shown = [_matches(base64.b64decode(m["message"]["data"]), pictures) for _, m in images]
+        assert shown == sorted(shown) and len(set(shown)) == len(shown)
+        # The microphone: every sample pushed, in order, at its rate and channel count.
+        blocks = sorted((k[1], m) for k, m in keyed.items() if k[0] == MICROPHONE_TOPIC)
+        for _, block in blocks:
+            assert block["media"]["format"] == "pcm-s16"
+            assert (block["media"]["sampleRate"], block["media"]["channels"]) == (RATE, 1)
+        assert sum(b["media"]["samplesPerChannel"] for _, b in blocks) == len(sound) // 2
+        assert b"".join(base64.b64decode(b["message"]["data"]) for _, b in blocks) == sound
+    media_record = next(m for m in found["indexed"]["metadata"] if m["name"] == "media")
+    assert media_record["metadata"]["camera"] == "front"
+    assert media_record["metadata"]["camera_frames"] == str(counts[CAMERA_TOPIC])
 
 
 def _chunk_records(data: bytes) -> list[tuple[int, int]]:

@@ -15,6 +15,10 @@
 // resolveAll, lookupType(schema.name)), field names kept as in the .proto, then turned into
 // a plain object with toObject({defaults: true, longs: String, enums: String}).
 //
+// The camera's foxglove.CompressedImage and the microphone's foxglove.RawAudio decode the same
+// way (their `data` comes out as base64); each also gets a `media` summary read from the
+// bytes themselves: the JPEG's size from its SOF marker, the audio's samples per channel.
+//
 // Exit status: 0 both passes read the file and every message decoded; 3 the indexed reader
 // refused the file (its error on stderr; the JSON, with the stream pass, is still printed);
 // 4 a schema could not be parsed or a message could not be decoded; 1 anything else.
@@ -105,6 +109,46 @@ class Decoders {
   }
 }
 
+/** Width and height from a JPEG's start-of-frame marker (as an image decoder reads them). */
+function jpegSize(bytes) {
+  if (bytes.length < 4 || bytes[0] !== 0xff || bytes[1] !== 0xd8) return null;
+  let at = 2;
+  while (at + 9 < bytes.length) {
+    if (bytes[at] !== 0xff) return null;
+    const marker = bytes[at + 1];
+    const length = (bytes[at + 2] << 8) | bytes[at + 3];
+    // SOF0..SOF15, except DHT (C4), JPG (C8) and DAC (CC).
+    if (marker >= 0xc0 && marker <= 0xcf && ![0xc4, 0xc8, 0xcc].includes(marker)) {
+      return {
+        height: (bytes[at + 5] << 8) | bytes[at + 6],
+        width: (bytes[at + 7] << 8) | bytes[at + 8],
+      };
+    }
+    at += 2 + length;
+  }
+  return null;
+}
+
+/** What a camera or microphone message holds, read from its decoded fields. */
+function mediaSummary(schemaName, message) {
+  if (schemaName === "foxglove.CompressedImage") {
+    const data = Buffer.from(message.data, "base64");
+    const size = jpegSize(data);
+    return { format: message.format, frameId: message.frame_id, bytes: data.length, ...size };
+  }
+  if (schemaName === "foxglove.RawAudio") {
+    const data = Buffer.from(message.data, "base64");
+    const channels = message.number_of_channels;
+    return {
+      format: message.format,
+      sampleRate: message.sample_rate,
+      channels,
+      samplesPerChannel: channels > 0 ? data.length / 2 / channels : null,
+    };
+  }
+  return undefined;
+}
+
 function describeChannel(channel, schemas) {
   const schema = schemas.get(channel.schemaId);
   return {
@@ -115,6 +159,7 @@ function describeChannel(channel, schemas) {
     schemaName: schema?.name ?? null,
     schemaEncoding: schema?.encoding ?? null,
     schemaBytes: schema?.data.byteLength ?? null,
+    metadata: Object.fromEntries(channel.metadata),
   };
 }
 
@@ -136,6 +181,8 @@ function describeMessage(record, channels, schemas, decoders) {
     const { decoded, error } = decoders.decode(schema, record.data);
     out.message = decoded;
     if (error !== null) out.error = error;
+    const media = decoded === null ? undefined : mediaSummary(schema.name, decoded);
+    if (media !== undefined) out.media = media;
   }
   return out;
 }
