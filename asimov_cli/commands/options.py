@@ -73,14 +73,6 @@ NoRecordAudio = Annotated[
         rich_help_panel=RECORDING,
     ),
 ]
-Camera = Annotated[
-    str | None,
-    typer.Option(
-        "--camera",
-        metavar="NAME",
-        help="Which of the robot's video tracks, by name (default: its first).",
-    ),
-]
 Replay = Annotated[
     str | None,
     typer.Option(
@@ -314,6 +306,17 @@ AllowVersionSkew = Annotated[
         "--allow-version-skew",
         help="Command an sdk robot reporting another protocol_version.",
         rich_help_panel=CONNECTION,
+    ),
+]
+
+
+Camera = Annotated[
+    str | None,
+    typer.Option(
+        "--camera",
+        metavar="NAME",
+        help="Which of the robot's cameras, by its video track's name (default: the first "
+        "it published); a name it does not have lists those it has.",
     ),
 ]
 

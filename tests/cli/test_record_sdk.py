@@ -32,6 +32,7 @@ from asimov_cli.sim import SimRobot
 from asimov_cli.wire.protocols import WireProtocol
 
 SDK = (*FAST, "--sim-set", "protocol=sdk")
+MEDIA = {"/camera", "/microphone"}  # the simulator's camera and microphone, in either protocol
 
 
 async def _sim_protocol() -> WireProtocol:
@@ -67,11 +68,12 @@ def test_an_sdk_walk_records_the_robots_state_and_exactly_the_bytes_it_received(
     sdk_walk: Path, sim_robots: list[SimRobot]
 ) -> None:
     topics = recorded(sdk_walk)
-    assert set(topics) == {"state", "commands"}  # no telemetry, no events
+    assert set(topics) - MEDIA == {"state", "commands"}  # no telemetry, no events
     with sdk_walk.open("rb") as stream:
         summary = make_reader(stream).get_summary()
     assert summary is not None
-    assert {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()} == {
+    channels = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+    assert {topic: name for topic, name in channels.items() if topic not in MEDIA} == {
         "state": "asimov.io.RobotState",
         "commands": "asimov.io.RobotCommand",
     }
@@ -116,7 +118,8 @@ def test_record_on_the_sdk_simulator_reports_its_state_frames(
     topics = recorded(path)
     assert summary["protocol"] == "sdk"
     assert summary["telemetry"] == len(topics["state"]) >= 10  # its frames are RobotState
-    assert summary["events"] == 0 and summary["commands"] == 0 and set(topics) == {"state"}
+    assert summary["events"] == 0 and summary["commands"] == 0
+    assert set(topics) - MEDIA == {"state"}
 
 
 def test_a_recording_with_telemetry_and_state_is_exit_2_with_one_line(
