@@ -36,12 +36,24 @@ it includes the system events recorded (the sim's 1 Hz diagnostics). The
 bytes per hour of 10 Hz telemetry are both figures times 36,000 frames, the
 fixed overhead coming once per file on top.
 
+The live runs above record telemetry alone (`--record-camera-fps 0
+--no-record-audio`), so their figures stay those of the telemetry. Camera and
+microphone: one more live run at 10 Hz records them as `--record` does by
+default (the simulator's 320x240 test picture at 10 fps, taken at 5 fps as
+JPEGs; its 16 kHz tone). Shown: the CompressedImage messages' average size
+(bytes_per_camera_frame: the message as written, before zstd, which gains
+nothing on a JPEG), the audio's bytes a second, the file's growth per second,
+and the encoder's CPU per frame (the recorded frames, decoded and encoded
+again in this process, timed on the thread: the recorder's worker-thread cost
+at 5 fps). Its CPU per wall second beside the telemetry-only run is shown too,
+but includes the simulator drawing its camera (it draws only while watched).
+
 The last line printed is (recording's cost in CPU seconds per wall second;
-bytes per 10 Hz telemetry frame on disk)
+bytes per 10 Hz telemetry frame on disk; bytes per 320x240 camera frame)
 
-    cpu_10hz=… cpu_200hz=… bytes_per_frame=… bytes_per_s_200hz=…
+    cpu_10hz=… cpu_200hz=… bytes_per_frame=… bytes_per_s_200hz=… bytes_per_camera_frame=…
 
-Runs in about 90 s with the defaults (four 20 s live runs, their warm-up and
+Runs in about 2 minutes with the defaults (six 20 s live runs, their warm-up and
 start-up, and the recorder-alone feeds).
 
 `--protocol sdk` runs the live runs on an SDK robot (RobotState frames, the
@@ -72,7 +84,13 @@ from mcap.reader import make_reader
 
 from asimov_cli.commands.connection import open_session
 from asimov_cli.config import ConnectionOptions
-from asimov_cli.recording.format import EVENTS_TOPIC, FRAMES_TOPIC, TELEMETRY_TOPIC
+from asimov_cli.recording.format import (
+    CAMERA_TOPIC,
+    EVENTS_TOPIC,
+    FRAMES_TOPIC,
+    MICROPHONE_TOPIC,
+    TELEMETRY_TOPIC,
+)
 from asimov_cli.recording.writer import Recorder
 from asimov_cli.sim import SimConfig, SimRobot
 from asimov_cli.wire import edge_cloud_pb2 as pb
@@ -150,10 +168,17 @@ class TimedTap:
             self.cpu_s += time.thread_time() - start
 
 
-async def live(hz: float, seconds: float, path: Path | None) -> Result:
-    """A session on the simulator at `hz`, recorded to `path` if given; the window's figures."""
+async def live(hz: float, seconds: float, path: Path | None, media: bool = False) -> Result:
+    """A session on the simulator at `hz`, recorded to `path` if given; the window's figures.
+
+    Telemetry alone unless `media`: then the camera and microphone too, as `--record` does.
+    """
     options = ConnectionOptions(
-        sim=True, sim_settings=sim_settings(hz), record=None if path is None else str(path)
+        sim=True,
+        sim_settings=sim_settings(hz),
+        record=None if path is None else str(path),
+        record_camera_fps=None if media or path is None else 0.0,
+        record_audio=media or path is None,  # (no recording: the defaults)
     )
     tap: TimedTap | None = None
     async with open_session(options) as session:
@@ -191,6 +216,47 @@ async def empty_live(hz: float, path: Path) -> Result:
     async with open_session(options) as session:
         recorder: Recorder = session.taps[0]  # type: ignore[assignment]
     return {"size": recorder.size, "messages": sum(recorder.counts.values())}
+
+
+def recorded_s(path: Path) -> float:
+    """From a finished recording's first message to its last, in seconds."""
+    with open(path, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    stats = None if summary is None else summary.statistics
+    return 0.0 if stats is None else (stats.message_end_time - stats.message_start_time) / 1e9
+
+
+def camera_figures(path: Path, repeat: int = 20) -> Result:
+    """A media recording's camera and audio sizes, and the encoder's thread CPU per frame."""
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from asimov_cli.recording.media_codec import decode_frame, encode_frame
+
+    sizes: list[int] = []
+    audio_bytes = 0
+    frames = []
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _schema, channel, message, decoded in reader.iter_decoded_messages():
+            if channel.topic == CAMERA_TOPIC:
+                sizes.append(len(message.data))
+                frames.append(decode_frame(message.data, received_us=0, sequence=0))
+            elif channel.topic == MICROPHONE_TOPIC:
+                audio_bytes += len(decoded.data)
+    start = time.thread_time()
+    for _ in range(repeat):
+        for frame in frames:
+            encode_frame(frame)
+    encode_us = (time.thread_time() - start) / max(1, repeat * len(frames)) * 1e6
+    return {
+        "camera_frames": len(sizes),
+        "bytes_per_camera_frame": statistics.mean(sizes) if sizes else 0.0,
+        "audio_bytes": audio_bytes,
+        "encode_us": encode_us,
+        "recorded_s": recorded_s(path),
+        "width": frames[0].width if frames else 0,
+        "height": frames[0].height if frames else 0,
+    }
 
 
 def empty_bare(path: Path) -> Result:
@@ -237,6 +303,10 @@ def child(args: argparse.Namespace) -> None:
     path = Path(args.out) if args.out else None
     if args.child == "live":
         result = asyncio.run(live(args.hz, args.seconds, path))
+    elif args.child == "media":
+        assert path is not None
+        result = asyncio.run(live(args.hz, args.seconds, path, media=True))
+        result |= camera_figures(path)
     elif args.child == "empty-live":
         assert path is not None
         result = asyncio.run(empty_live(args.hz, path))
@@ -365,6 +435,28 @@ def main() -> None:
             )
         print(f"        fixed overhead (0 frames, no metadata): {bare:.0f} bytes")
 
+        media = spawn("media", 10.0, where / "media-10.mcap", seconds=args.seconds)
+        plain = spawn("live", 10.0, where / "plain-10.mcap", seconds=args.seconds)
+        camera_bpf = media["bytes_per_camera_frame"]
+        print(
+            f"\ncamera and microphone (10 Hz telemetry, {media['width']:.0f}x{media['height']:.0f} "
+            f"at 10 fps taken at 5 fps, 16 kHz mono; {args.seconds:g} s):"
+        )
+        span, plain_span = media["recorded_s"], recorded_s(where / "plain-10.mcap")
+        print(
+            f"  {media['camera_frames']:.0f} camera frames in {span:.1f} s recorded "
+            f"({media['camera_frames'] / span:.1f} fps), {camera_bpf:.0f} bytes each "
+            f"(CompressedImage); audio {media['audio_bytes'] / span:.0f} bytes/s; "
+            f"file {media['size'] / span / 1000:.1f} kB/s with them, "
+            f"{plain['size'] / plain_span / 1000:.1f} kB/s without"
+        )
+        print(
+            f"  JPEG encode {media['encode_us']:.0f} µs/frame on its worker thread "
+            f"({media['encode_us'] * 5 / 1e6:.4f} cpu s/s at 5 fps); process "
+            f"{per_s(media):.4f} cpu s/s with them, {per_s(plain):.4f} without (the former "
+            "includes the simulator drawing its camera)"
+        )
+
         per_frame = alone_bpf[10.0]
         hour = per_frame * FRAMES_PER_HOUR_10HZ
         hour_live = live_bpf[10.0] * FRAMES_PER_HOUR_10HZ
@@ -381,7 +473,8 @@ def main() -> None:
     print(f"took {time.perf_counter() - started:.0f} s")
     print(
         f"cpu_10hz={costs[10.0]:.4f} cpu_200hz={costs[200.0]:.4f} bytes_per_frame={per_frame:.1f} "
-        f"bytes_per_s_200hz={live_bpf[200.0] * 200:.0f}"
+        f"bytes_per_s_200hz={live_bpf[200.0] * 200:.0f} "
+        f"bytes_per_camera_frame={camera_bpf:.0f}"
     )
 
 
