@@ -41,8 +41,9 @@ The live runs above record telemetry alone (`--record-camera-fps 0
 microphone: one more live run at 10 Hz records them as `--record` does by
 default (the simulator's 320x240 test picture at 10 fps, taken at 5 fps as
 JPEGs; its 16 kHz tone). Shown: the CompressedImage messages' average size
-(bytes_per_camera_frame: the message as written, before zstd, which gains
-nothing on a JPEG), the audio's bytes a second, the file's growth per second,
+(bytes_per_camera_frame: the message as written, before the chunk's zstd,
+which finds much that repeats between the sim's flat pictures and in its
+pure tone), the audio's bytes a second, the file's growth per second,
 and the encoder's CPU per frame (the recorded frames, decoded and encoded
 again in this process, timed on the thread: the recorder's worker-thread cost
 at 5 fps). Its CPU per wall second beside the telemetry-only run is shown too,

@@ -20,7 +20,7 @@ from PIL import Image
 from asimov_cli.media.frames import AudioChunk, VideoFrame
 
 JPEG_QUALITY = 78
-"""Enough for a teleop view; a 320x240 test picture is about 5 KB (bench/record_overhead.py)."""
+"""Enough for a teleop view: the sim's 320x240 picture is 6 KB (bench/record_overhead.py)."""
 JPEG_FORMAT = "jpeg"
 PCM_FORMAT = "pcm-s16"
 # A recording's JPEG larger than this is not one asimov wrote; it is not decoded.
@@ -39,8 +39,11 @@ def _stamp_us(stamp: Timestamp) -> int:
 def encode_frame(frame: VideoFrame, *, quality: int = JPEG_QUALITY) -> bytes:
     """`frame` as a serialized CompressedImage: a JPEG, stamped with when it came.
 
-    Takes about 0.3 ms at 320x240 and 7 ms at 1920x1080: the recorder runs it
-    in a worker thread (Pillow lets go of the interpreter while it encodes).
+    Pillow's standard Huffman tables, not ones optimized per picture: those
+    make each JPEG a quarter smaller, but the file larger, as the chunk's zstd
+    then finds less that repeats from frame to frame. About 0.5 ms at 320x240,
+    10 ms or more at 1920x1080: the recorder runs it in a worker thread (Pillow
+    lets go of the interpreter while it encodes).
     """
     picture = Image.frombuffer("RGB", (frame.width, frame.height), frame.rgb, "raw", "RGB", 0, 1)
     out = io.BytesIO()
