@@ -292,6 +292,17 @@ AllowVersionSkew = Annotated[
 ]
 
 
+Camera = Annotated[
+    str | None,
+    typer.Option(
+        "--camera",
+        metavar="NAME",
+        help="Which of the robot's cameras, by its video track's name (default: the first "
+        "it published); a name it does not have lists those it has.",
+    ),
+]
+
+
 def saved_limits(ctx: typer.Context) -> tuple[float, float, float] | None:
     """The soft limits (vx, vy, vyaw) the chosen saved robot has, if any, without raising.
 

@@ -88,6 +88,21 @@ VERBS: tuple[Verb, ...] = (
         "Record the robot's telemetry and system events to an MCAP file until Ctrl-C.",
     ),
     Verb(
+        "photo",
+        _PACKAGE + "photo",
+        "Save the camera's next frame (never an earlier one) as a PNG or JPEG file.",
+    ),
+    Verb(
+        "listen",
+        _PACKAGE + "listen",
+        "Record the robot's microphone to a WAV file until Ctrl-C (or --duration).",
+    ),
+    Verb(
+        "play-sound",
+        _PACKAGE + "play_sound",
+        "Play a PCM WAV file on the robot's speaker, at the file's own rate and channels.",
+    ),
+    Verb(
         "sim",
         _PACKAGE + "sim",
         "Run the simulated robot in a LiveKit room, or on its UDP lane (--udp), until Ctrl-C.",

@@ -121,3 +121,7 @@ class NoCamera(NotReached):
 
 class NoMicrophone(NotReached):
     """The robot published no audio track within the wait."""
+
+
+class AudioFormatChanged(AsimovError):
+    """The microphone's rate or channels changed mid-recording; the file keeps what came before."""
