@@ -155,7 +155,10 @@ async def _next_chunk(
     give_up = loop.time() + timeout
     while True:
         try:
-            return await asyncio.wait_for(queue.get(), min(_TICK_S, give_up - loop.time()))
+            # asyncio.timeout, not wait_for: on 3.11 wait_for can swallow a Ctrl-C that
+            # lands as a chunk arrives. A cancelled get leaves its chunk in the queue.
+            async with asyncio.timeout(min(_TICK_S, max(give_up - loop.time(), 0.0))):
+                return await queue.get()
         except TimeoutError:
             check_link()
             if loop.time() >= give_up:

@@ -109,9 +109,9 @@ async def next_frame(media: MediaLink, *, camera: str | None, timeout: float) ->
 
     subscription = await media.watch_camera(on_frame, camera=camera, timeout=timeout)
     try:
-        left = max(deadline - loop.time(), 0.001)
         try:
-            return await asyncio.wait_for(arrived, left)
+            async with asyncio.timeout_at(deadline):  # not wait_for: it can swallow a Ctrl-C
+                return await arrived
         except TimeoutError:
             named = f"camera {camera!r}" if camera is not None else "the robot's camera"
             raise NoCamera(f"{named} sent no frame within {timeout:g} s") from None

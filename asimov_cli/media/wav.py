@@ -128,11 +128,11 @@ def _parse_fmt(body: bytes) -> tuple[int, int, int]:
     tag, channels, rate, _byte_rate, block_align, bits = struct.unpack("<HHIIHH", body[:16])
     if tag == EXTENSIBLE_FORMAT:
         if len(body) < 40 or body[26:40] != _GUID_TAIL:
-            raise WavError("is a WAV of an unknown extensible format, not PCM")
+            raise WavError("holds audio of an unknown extensible format, not PCM")
         (tag,) = struct.unpack("<H", body[24:26])
     if tag != PCM_FORMAT:
         name = _FORMAT_NAMES.get(tag, f"format {tag:#06x}")
-        raise WavError(f"is a {name} WAV, not PCM: convert it to 16-bit PCM first")
+        raise WavError(f"holds {name} audio, not PCM: convert it to 16-bit PCM first")
     if bits not in SAMPLE_BITS:
         raise WavError(f"has {bits}-bit samples; PCM of 8, 16, 24 or 32 bits plays")
     if not 1 <= channels <= MAX_CHANNELS:

@@ -72,4 +72,6 @@ def test_the_verbs_are_listed_in_table_order_and_each_loads_as_its_own_command()
 def test_a_mistyped_verb_is_still_suggested(run: Run) -> None:
     result = run("stnd")
     assert result.exit_code == 2
-    assert result.stderr == "asimov: error: No such command 'stnd'. Did you mean 'stand'?\n"
+    assert result.stderr == (
+        "asimov: error: No such command 'stnd'. Did you mean 'stand', 'listen'?\n"
+    )
