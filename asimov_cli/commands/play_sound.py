@@ -18,6 +18,7 @@ credential, or a link with no speaker, 130 Ctrl-C.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -39,6 +40,8 @@ if TYPE_CHECKING:
     from asimov_cli.session.transport import Transport
 
 BLOCK_S = 0.02  # the speaker is fed 20 ms at a time
+
+log = logging.getLogger(__name__)
 
 
 def register(app: typer.Typer) -> None:
@@ -104,6 +107,7 @@ async def play_file(
     from asimov_cli.media.wav import WavError, pcm16_blocks
 
     speaker = await media.open_speaker(info.sample_rate, info.channels)
+    log.info("speaker track published: %d Hz, %d channels", info.sample_rate, info.channels)
     frames = 0
     try:
         block = max(1, round(info.sample_rate * BLOCK_S))
