@@ -108,13 +108,16 @@ async def record_microphone(
     overwrite: bool = False,
     progress: Progress | None = None,
     check_link: Callable[[], None] = lambda: None,
+    source_ended: Callable[[], bool] = lambda: False,
     by_signal: Callable[[], bool] = lambda: signal_received() is not None,
 ) -> Listened:
     """Record the microphone to `path` until `duration` seconds of audio, or a signal.
 
     `progress(writer, pcm)` is called after each chunk is written;
-    `check_link()` raises when the link is gone; `by_signal()` says whether a
-    cancellation is a signal that ends the recording. NoMicrophone (exit 3) when no
+    `check_link()` raises when the link is gone; `source_ended()` is True once
+    a recording played as the robot is over (what it had is kept, "source");
+    `by_signal()` says whether a cancellation is a signal that ends the
+    recording. NoMicrophone (exit 3) when no
     track or no audio comes within `timeout`, or none for `timeout` later on.
     """
     import asyncio
@@ -125,7 +128,10 @@ async def record_microphone(
     try:
         try:
             while not recorder.done:
-                chunk = await _next_chunk(queue, recorder, timeout, check_link)
+                chunk = await _next_chunk(queue, recorder, timeout, check_link, source_ended)
+                if chunk is None:
+                    recorder.ended_by = "source"
+                    break
                 recorder.write(chunk)
         except asyncio.CancelledError:
             if not by_signal() or recorder.writer is None:
@@ -147,8 +153,9 @@ async def _next_chunk(
     recorder: _Recorder,
     timeout: float,
     check_link: Callable[[], None],
-) -> AudioChunk:
-    """The next chunk; NoMicrophone after `timeout` seconds without one."""
+    source_ended: Callable[[], bool],
+) -> AudioChunk | None:
+    """The next chunk, None when the source ended; NoMicrophone after `timeout` s without one."""
     import asyncio
 
     loop = asyncio.get_running_loop()
@@ -161,6 +168,8 @@ async def _next_chunk(
                 return await queue.get()
         except TimeoutError:
             check_link()
+            if source_ended() and queue.empty() and recorder.writer is not None:
+                return None
             if loop.time() >= give_up:
                 raise NoMicrophone(recorder.silent_for(timeout)) from None
 
@@ -276,6 +285,7 @@ async def _listen(
                 overwrite=force,
                 progress=line.show,
                 check_link=session.raise_if_lost,
+                source_ended=lambda: session.source_ended,
             )
         finally:
             line.clear()

@@ -5,7 +5,7 @@ The progress line (a terminal only) is rewritten at most 10 times a second:
 the level being the RMS of the audio since the line was last drawn. The
 result is one line on stdout, or one JSON object with the keys file,
 sample_rate, channels, frames, duration_s, bytes, track and ended_by
-("duration" or "signal").
+("duration", "signal", or "source": the recording played as the robot ended).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ REFRESH_S = 0.1
 
 @dataclasses.dataclass(frozen=True)
 class Listened:
-    """A recording made: its file, format, length, and how it ended ("duration" or "signal")."""
+    """A recording made: its file, format, length, how it ended ("duration", "signal", "source")."""
 
     path: Path
     sample_rate: int

@@ -133,7 +133,9 @@ async def _photo(
     async with open_session(conn) as session:
         media = media_of(session.transport, NoCamera, "camera")
         frame = await next_frame(media, camera=camera, timeout=timeout)
-        age_ms = (now_us() - frame.received_us) / 1000
+        # A recorded frame's time is when it was recorded: its age would be the recording's.
+        recorded = session.transport.is_recording
+        age_ms = None if recorded else (now_us() - frame.received_us) / 1000
         robot = robot_name(conn, session.transport)
         path, size = await _save(frame, output, robot, force)
     print_photo(PhotoTaken(path, size, frame, age_ms, robot), as_json=as_json)

@@ -1,13 +1,15 @@
 """How `asimov photo` reports the file it saved: one line, or one JSON object.
 
 JSON keys: file, format, width, height, bytes, age_ms, camera, sequence,
-received_us, robot. The camera's and robot's names come from the link and
-are escaped in the human line.
+received_us, robot. A frame from a recording (`--replay`) has no age
+(`age_ms` null): its line says when it was recorded instead. The camera's and
+robot's names come from the link and are escaped in the human line.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import json
 from pathlib import Path
 
@@ -18,12 +20,12 @@ from asimov_cli.model.text import escape_control
 
 @dataclasses.dataclass(frozen=True)
 class PhotoTaken:
-    """A frame saved: where, how many bytes, and how old it was when it was taken."""
+    """A frame saved: where, its bytes, and how old it was when taken (None: a recorded one)."""
 
     path: Path
     size: int
     frame: VideoFrame
-    age_ms: float
+    age_ms: float | None
     robot: str | None
 
 
@@ -38,7 +40,7 @@ def photo_record(taken: PhotoTaken) -> dict[str, object]:
         "width": frame.width,
         "height": frame.height,
         "bytes": taken.size,
-        "age_ms": round(taken.age_ms, 1),
+        "age_ms": None if taken.age_ms is None else round(taken.age_ms, 1),
         "camera": frame.track,
         "sequence": frame.sequence,
         "received_us": frame.received_us,
@@ -49,10 +51,14 @@ def photo_record(taken: PhotoTaken) -> dict[str, object]:
 def photo_line(taken: PhotoTaken) -> str:
     """`saved FILE: WxH, N bytes; the frame was T ms old (camera "NAME")`."""
     frame = taken.frame
+    if taken.age_ms is None:
+        when = datetime.datetime.fromtimestamp(frame.received_us / 1e6)
+        age = f"the frame was recorded at {when:%Y-%m-%d %H:%M:%S}"
+    else:
+        age = f"the frame was {taken.age_ms:.0f} ms old"
     return (
         f"saved {escape_control(str(taken.path))}: {frame.width}x{frame.height}, "
-        f"{taken.size:,} bytes; the frame was {taken.age_ms:.0f} ms old "
-        f'(camera "{escape_control(frame.track)}")'
+        f'{taken.size:,} bytes; {age} (camera "{escape_control(frame.track)}")'
     )
 
 

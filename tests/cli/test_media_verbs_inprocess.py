@@ -309,3 +309,20 @@ async def test_an_observe_link_publishes_no_speaker(tmp_path: Path) -> None:
     tone_file(path, 0.1)
     with pytest.raises(ObserveOnly):
         await play_file(media.client, path, checked_wav(path))
+
+
+async def test_a_recording_that_ends_ends_listen_with_what_it_had(tmp_path: Path) -> None:
+    link = InProcessLink()
+    mic = await link.robot.media.open_microphone("mic", 16000, 1)
+    path = tmp_path / "heard.wav"
+    over = False
+    listening = asyncio.create_task(
+        record_microphone(link.client.media, path, source_ended=lambda: over)
+    )
+    await until(lambda: mic.heard)
+    await mic.push(chunk_pcm(3))
+    await until(path.exists)
+    over = True  # the replay played its last message
+    listened = await listening
+    assert (listened.ended_by, listened.frames) == ("source", 160)
+    assert read_wav(path)[2] == chunk_pcm(3)

@@ -63,3 +63,15 @@ def test_a_silenced_sound_says_how_much_went_out() -> None:
     assert played_line(Played(Path("t.wav"), info, 2.34, "signal")) == (
         "silenced t.wav (10.0 s, 16000 Hz stereo) after 2.3 s"
     )
+
+
+def test_a_recorded_frame_says_when_it_was_recorded_not_its_age() -> None:
+    import datetime
+
+    when = datetime.datetime(2026, 1, 2, 3, 4, 5)
+    frame = VideoFrame(2, 1, bytes(6), received_us=int(when.timestamp() * 1e6), track="camera")
+    taken = PhotoTaken(Path("a.png"), 10, frame, None, "lab")
+    assert photo_line(taken) == (
+        'saved a.png: 2x1, 10 bytes; the frame was recorded at 2026-01-02 03:04:05 (camera "camera")'
+    )
+    assert photo_record(taken)["age_ms"] is None
