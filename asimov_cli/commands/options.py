@@ -313,27 +313,6 @@ Camera = Annotated[
     str | None,
     typer.Option(
         "--camera",
-        help="The robot's video track to show, by name (default: its first).",
-        metavar="NAME",
-    ),
-]
-
-
-Camera = Annotated[
-    str | None,
-    typer.Option(
-        "--camera",
-        metavar="NAME",
-        help="Which of the robot's cameras, by its video track's name (default: the first "
-        "it published); a name it does not have lists those it has.",
-    ),
-]
-
-
-Camera = Annotated[
-    str | None,
-    typer.Option(
-        "--camera",
         metavar="NAME",
         help="Which of the robot's cameras, by its video track's name (default: the first "
         "it published); a name it does not have lists those it has.",

@@ -72,6 +72,7 @@ def test_a_recorded_frame_says_when_it_was_recorded_not_its_age() -> None:
     frame = VideoFrame(2, 1, bytes(6), received_us=int(when.timestamp() * 1e6), track="camera")
     taken = PhotoTaken(Path("a.png"), 10, frame, None, "lab")
     assert photo_line(taken) == (
-        'saved a.png: 2x1, 10 bytes; the frame was recorded at 2026-01-02 03:04:05 (camera "camera")'
+        "saved a.png: 2x1, 10 bytes; the frame was recorded at 2026-01-02 03:04:05 "
+        '(camera "camera")'
     )
     assert photo_record(taken)["age_ms"] is None
