@@ -7,6 +7,7 @@ A wait that only gives a broken build room to misbehave is marked as such.
 
 from __future__ import annotations
 
+import re
 import signal
 import time
 from pathlib import Path
@@ -92,6 +93,15 @@ def test_only_a_moving_command_takes_sigtstp_over() -> None:
 
 
 # ---------------------------------------------------------------- dashboard
+def _flat(screen: str) -> str:
+    """The text drawn with panel borders and line breaks as single spaces.
+
+    The status panel shares its column with the camera panel, so a long
+    message wraps onto a second line.
+    """
+    return re.sub(r"[\s│]+", " ", screen)
+
+
 @pytest.mark.parametrize("how", ["ctrl-z typed", "kill -TSTP"])
 def test_a_suspended_dashboard_zeroes_first_and_resumes_nothing(tmp_path: Path, how: str) -> None:
     with Terminal(tmp_path, [*FAST, "dashboard"]) as terminal:
@@ -111,7 +121,7 @@ def test_a_suspended_dashboard_zeroes_first_and_resumes_nothing(tmp_path: Path, 
         resumed_at = len(terminal.output)
         terminal.signal(signal.SIGCONT)  # `fg`
         banner = "SUSPENDED (ctrl+z): zero sent; press a key to move again"
-        terminal.until("drawn again, saying so", lambda: banner in terminal.text(resumed_at))
+        terminal.until("drawn again, saying so", lambda: banner in _flat(terminal.text(resumed_at)))
         time.sleep(GRACE_S)
         terminal.type(W_PRESS)  # w again, never let go: still latched by the suspend
         time.sleep(GRACE_S)
