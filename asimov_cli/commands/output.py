@@ -87,11 +87,17 @@ class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
         return "\n".join(escape_control(line) for line in super().format(record).split("\n"))
 
 
+QUIET_LIBRARIES = ("livekit", "textual_image")
+"""Libraries whose log shows only with -v (see configure_logging)."""
+
+
 def configure_logging(verbosity: int) -> None:
     """Log to stderr: warnings by default, -v info, -vv debug.
 
     The LiveKit SDK logs every retry and refusal of its native side; its errors
     reach the user as one clear line anyway, so its log shows only with -v.
+    So does textual-image's: a terminal that does not answer its size query
+    gets a warning with a traceback, and the camera panel draws anyway.
     """
     level = {0: logging.WARNING, 1: logging.INFO}.get(verbosity, logging.DEBUG)
     handler = _StderrHandler()
@@ -99,7 +105,8 @@ def configure_logging(verbosity: int) -> None:
     root = logging.getLogger()
     root.handlers[:] = [handler]
     root.setLevel(level)
-    logging.getLogger("livekit").setLevel(logging.CRITICAL if verbosity == 0 else level)
+    for library in QUIET_LIBRARIES:
+        logging.getLogger(library).setLevel(logging.CRITICAL if verbosity == 0 else level)
 
 
 def _silence_stdout() -> None:

@@ -12,6 +12,7 @@ from typer.testing import CliRunner, Result
 
 from asimov_cli.commands import connection
 from asimov_cli.commands.app import app
+from asimov_cli.commands.output import QUIET_LIBRARIES
 from asimov_cli.sim import SimRobot
 
 # Anything the user's shell may set that would change what the CLI does.
@@ -56,10 +57,12 @@ def clean_env(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
 def restore_logging() -> Iterator[None]:
     """The app configures logging for the process; give the next test the config it had."""
     root = logging.getLogger()
-    saved = (root.handlers[:], root.level, logging.getLogger("livekit").level)
+    saved = (root.handlers[:], root.level)
+    quiet = {name: logging.getLogger(name).level for name in QUIET_LIBRARIES}
     yield
-    root.handlers[:], root.level = saved[0], saved[1]
-    logging.getLogger("livekit").setLevel(saved[2])
+    root.handlers[:], root.level = saved
+    for name, level in quiet.items():
+        logging.getLogger(name).setLevel(level)
 
 
 @pytest.fixture

@@ -10,7 +10,7 @@ import pytest
 from cli_helpers import FAST, Run, ndjson
 
 from asimov_cli.commands import connection
-from asimov_cli.commands.output import configure_logging, error_line, warn
+from asimov_cli.commands.output import QUIET_LIBRARIES, configure_logging, error_line, warn
 from asimov_cli.commands.tail_view import event_line
 from asimov_cli.model.state import EventFrame
 from asimov_cli.sim import SimRobot
@@ -116,3 +116,21 @@ def test_log_records_escape_robot_text_but_keep_their_lines(
         "asimov: ERROR: asimov_cli.test: failed\nTraceback (most recent call last):\n"
     )
     assert err.endswith("ValueError: bad\\x1b]0;t\\x07\n")
+
+
+@pytest.mark.parametrize("library", QUIET_LIBRARIES)
+def test_a_librarys_warning_with_a_traceback_shows_only_with_v(
+    capsys: pytest.CaptureFixture[str], library: str
+) -> None:
+    # textual-image warns with a traceback when a terminal does not answer its size
+    # query (the dashboard then draws anyway): no traceback on the user's screen.
+    log = logging.getLogger(f"{library}.part")
+    error = TimeoutError("no answer")
+    configure_logging(0)
+    log.warning("Failed to get cell size via escape sequence", exc_info=error)
+    assert capsys.readouterr().err == ""
+    configure_logging(1)
+    log.warning("Failed to get cell size via escape sequence", exc_info=error)
+    err = capsys.readouterr().err
+    assert err.startswith(f"asimov: WARNING: {library}.part: Failed to get cell size")
+    assert err.endswith("TimeoutError: no answer\n")
