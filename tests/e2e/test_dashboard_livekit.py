@@ -34,6 +34,7 @@ from test_cli_livekit import BOUND_S, asimov, robot
 from test_motion_livekit import Received, received, received_when
 
 from asimov_cli.recording.reader import RecordingReader
+from asimov_cli.sim.camera import SKY
 
 pytestmark = pytest.mark.livekit
 env = test_cli_livekit.env  # the fixture: a user's environment for this test's room
@@ -63,7 +64,10 @@ class Dashboard:
     gone at its end (killed if it still runs) and the pty is closed.
     """
 
-    def __init__(self, env: dict[str, str], *options: str) -> None:
+    def __init__(
+        self, env: dict[str, str], *options: str, verb_options: tuple[str, ...] = ()
+    ) -> None:
+        """`asimov OPTIONS dashboard VERB_OPTIONS`."""
         master, slave = pty.openpty()
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", ROWS, COLUMNS, 0, 0))
         keep = {
@@ -73,7 +77,7 @@ class Dashboard:
         }
         self.master = master
         self.process = subprocess.Popen(
-            asimov(*options, "dashboard"),
+            asimov(*options, "dashboard", *verb_options),
             env=keep | {"TERM": "xterm-256color"},
             stdin=slave,
             stdout=slave,
@@ -300,3 +304,62 @@ def test_sigterm_while_a_key_is_held_ends_with_a_zero(env: dict[str, str], tmp_p
         sent = [m.data for m in reader.messages() if m.topic == "commands"]
     assert reader.complete and reader.damage is None
     assert [maker.CloudCommand.FromString(data) for data in sent] == [c.command for c in commands]
+
+
+HALF_BLOCK = "\u2580"  # the upper half block: one cell, two picture rows
+_SGR = re.compile(rb"\x1b\[([0-9;]*)m")
+_CUBE = (0, 95, 135, 175, 215, 255)  # xterm's 6x6x6 colour cube, indexes 16-231
+
+
+def _colours(output: bytes) -> list[tuple[int, int, int]]:
+    """The colours SGR sequences set in `output`, 24-bit or xterm-256 (as RGB)."""
+    found = []
+    for params in _SGR.findall(output):
+        values = [int(p) for p in params.split(b";") if p]
+        i = 0
+        while i < len(values):
+            if values[i] in (38, 48) and values[i + 1 : i + 2] == [2]:
+                found.append((values[i + 2], values[i + 3], values[i + 4]))
+                i += 5
+            elif values[i] in (38, 48) and values[i + 1 : i + 2] == [5]:
+                found.append(_xterm_256(values[i + 2]))
+                i += 3
+            else:
+                i += 1
+    return found
+
+
+def _xterm_256(n: int) -> tuple[int, int, int]:
+    if 16 <= n <= 231:
+        n -= 16
+        return (_CUBE[n // 36], _CUBE[n // 6 % 6], _CUBE[n % 6])
+    if n >= 232:
+        return (8 + 10 * (n - 232),) * 3
+    return (-1000, -1000, -1000)  # the 16 system colours: the terminal's own choice
+
+
+def test_the_camera_panel_shows_the_robots_camera_when_c_opens_it(
+    env: dict[str, str],
+) -> None:
+    """Off in --view-only until `c`; then the sim's picture in half blocks, with its caption."""
+    colour = {k: v for k, v in env.items() if k != "NO_COLOR"} | {"COLORTERM": "truecolor"}
+    with robot(env), Dashboard(colour, verb_options=("--view-only",)) as dashboard:
+        dashboard.wait_for(" FRESH ")
+        time.sleep(1.0)  # the camera's frames are arriving: the panel still stays shut
+        assert "320x240" not in dashboard.screen_text(), dashboard.tail()
+        opened = dashboard.mark()
+        dashboard.press(b"c")
+        dashboard.wait_for("320x240  age ", since=opened)
+        dashboard.wait_for(HALF_BLOCK * 20, since=opened)
+        time.sleep(0.5)
+        drawn = dashboard.output[opened:]
+        dashboard.press(b"\x03")  # ctrl+c
+        code = dashboard.finish()
+    assert code == 0, dashboard.tail()
+    # The test picture's sky, through VP8: many cells of it (NO_COLOR would draw it in grey).
+    colours = _colours(drawn)
+    near_sky = [c for c in colours if max(abs(a - b) for a, b in zip(c, SKY, strict=True)) <= 24]
+    from collections import Counter
+
+    assert len(near_sky) >= 50, Counter(colours).most_common(12)
+    no_traceback(dashboard)
