@@ -32,7 +32,20 @@ def test_a_recorded_sdk_walk_holds_the_robots_state_and_what_it_received(
     # Without the lossy commands track every command is a reliable packet: all must arrive.
     sim = ("--identity", "robot-rec-sdk", "--protocol", "sdk", "--set", "commands_track=false")
     with robot(env, *sim, "--record", str(received_file)):
-        walk = run(env, "--record", str(path), "walk", "--vx", "0.2", "--duration", "1", "--json")
+        # The robot's state and commands alone: its camera and microphone are left out.
+        media_off = ("--record-camera-fps", "0", "--no-record-audio")
+        walk = run(
+            env,
+            "--record",
+            str(path),
+            *media_off,
+            "walk",
+            "--vx",
+            "0.2",
+            "--duration",
+            "1",
+            "--json",
+        )
     assert walk.returncode == 0, walk.stderr
     received = [
         bytes.fromhex(json.loads(line)["payload_hex"])
