@@ -33,32 +33,9 @@ from asimov_cli.session.media import (
     Speaker,
     VideoHandler,
 )
+from asimov_cli.transports.media_fanout import FrameReader
 
 _DEFAULT_TRACK = {CAMERA_TOPIC: "camera", MICROPHONE_TOPIC: "microphone"}
-
-
-class _Watcher:
-    """One reader of the camera: newest-wins, delivered on a later loop turn."""
-
-    def __init__(self, media: ReplayMedia, on_frame: VideoHandler) -> None:
-        self._media = media
-        self._on_frame = on_frame
-        self._pending: VideoFrame | None = None
-
-    def offer(self, frame: VideoFrame) -> None:
-        scheduled = self._pending is not None
-        self._pending = frame
-        if not scheduled:
-            asyncio.get_running_loop().call_soon(self._deliver)
-
-    def _deliver(self) -> None:
-        frame, self._pending = self._pending, None
-        if frame is not None and self in self._media.watchers:
-            self._on_frame(frame)
-
-    async def close(self) -> None:
-        with contextlib.suppress(ValueError):
-            self._media.watchers.remove(self)
 
 
 class _Listener:
@@ -94,7 +71,7 @@ class ReplayMedia(MediaLink):
         self._tracks: dict[str, str] = {}  # topic -> track name
         self._complete = complete
         self._changed = asyncio.Event()
-        self.watchers: list[_Watcher] = []
+        self.watchers: list[FrameReader] = []
         self.listeners: list[_Listener] = []
         self._sequence = 0
         for topic, metadata in channels.items():
@@ -172,7 +149,7 @@ class ReplayMedia(MediaLink):
                 f"{self._description} has no camera named {camera!r}; its camera: "
                 f"{', '.join(self.cameras())}"
             )
-        watcher = _Watcher(self, on_frame)
+        watcher = FrameReader(on_frame, self.watchers.remove)  # newest-wins, a later turn
         self.watchers.append(watcher)
         return watcher
 
