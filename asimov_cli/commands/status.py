@@ -32,6 +32,7 @@ from asimov_cli.commands.options import connection_options
 from asimov_cli.commands.output import user_errors
 from asimov_cli.commands.signals import run_motion
 from asimov_cli.config import ConnectionOptions
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import UsageError
 
 if TYPE_CHECKING:
@@ -251,10 +252,9 @@ class _Output:
 
 
 async def _quit_within(quit: asyncio.Event, seconds: float) -> bool:
-    import asyncio
 
     try:
-        await asyncio.wait_for(quit.wait(), seconds)
+        await wait_for(quit.wait(), seconds)
     except TimeoutError:
         return False
     return True

@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from asimov_cli.model.state import LinkHealth
+from asimov_cli.model.waits import wait_for
 from asimov_cli.motion.ending import MotionResult, ZeroNotDelivered, send_final
 from asimov_cli.motion.guard import MotionGuard
 from asimov_cli.motion.limits import TELEOP_DEFAULT_STEP, TELEOP_RATE_HZ, TELEOP_SPEED_STEPS
@@ -189,7 +190,7 @@ class Teleop:
             wait = self._wait_s(now)
             self._wake.clear()
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._wake.wait(), max(0.0, wait))
+                await wait_for(self._wake.wait(), max(0.0, wait))
 
     def _due(self, now: float) -> tuple[float, float, float] | None:
         """The velocity to send now, if one is due; ends the motion when it must end."""

@@ -22,6 +22,7 @@ from typing import TypeVar
 
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.model.state import EventFrame, LinkHealth, TelemetryFrame, link_health
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session import sdk
 from asimov_cli.session.errors import AsimovError, LinkError, NotReached
 from asimov_cli.session.fanout import Fanout
@@ -193,7 +194,7 @@ class SessionInbound:
         """Sleep up to `timeout` s; True as soon as a stop, interruption or link loss arrives."""
         alarm = self._alarm
         try:
-            await asyncio.wait_for(alarm.wait(), max(0.0, timeout))
+            await wait_for(alarm.wait(), max(0.0, timeout))
         except TimeoutError:
             return False
         return True
@@ -274,7 +275,7 @@ class SessionInbound:
             if not self._open:
                 raise LinkError("session is closed")
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._state_changed.wait(), min(remaining, 0.1))
+                await wait_for(self._state_changed.wait(), min(remaining, 0.1))
 
     async def wait_for_mode(self, mode: RobotMode, timeout: float = 5.0) -> TelemetryFrame:
         """Wait until telemetry reports `mode` (compared by name)."""

@@ -14,6 +14,7 @@ import contextlib
 import time
 
 from asimov_cli.media.frames import AudioChunk, VideoFrame
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import NoCamera, NoMicrophone, ObserveOnly, UsageError
 from asimov_cli.session.media import (
     DEFAULT_MEDIA_TIMEOUT_S,
@@ -152,7 +153,7 @@ class _ClientMedia(MediaLink):
             if left <= 0:
                 return False
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._media.changed.wait(), left)
+                await wait_for(self._media.changed.wait(), left)
 
     async def watch_camera(
         self,

@@ -11,7 +11,6 @@ that loops over a file runs at about real time.
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import logging
 from collections.abc import Callable
@@ -21,6 +20,7 @@ from livekit.rtc._proto.track_pb2 import AudioTrackFeature
 from livekit.rtc.participant import PublishTrackError
 
 from asimov_cli.media.frames import PCM_SAMPLE_BYTES, AudioChunk
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import LinkError, UsageError
 from asimov_cli.transports.media_fanout import PcmFramer
 from asimov_cli.wire.codec import now_us
@@ -63,7 +63,7 @@ async def read_audio(
                 deliver(AudioChunk(frame.sample_rate, frame.num_channels, pcm, now_us(), name))
     finally:
         with contextlib.suppress(Exception):
-            await asyncio.wait_for(stream.aclose(), 1.0)
+            await wait_for(stream.aclose(), 1.0)
 
 
 class AudioOut:
@@ -88,7 +88,7 @@ class AudioOut:
         track = rtc.LocalAudioTrack.create_audio_track(self.name, self._source)
         options = rtc.TrackPublishOptions(source=rtc.TrackSource.SOURCE_MICROPHONE, dtx=False)
         try:
-            self._publication = await asyncio.wait_for(
+            self._publication = await wait_for(
                 self._room.local_participant.publish_track(track, options), self._timeout
             )
         except TimeoutError:
@@ -141,7 +141,7 @@ class AudioOut:
         publication, self._publication = self._publication, None
         if publication is not None and self._room.isconnected():
             with contextlib.suppress(Exception):
-                await asyncio.wait_for(
+                await wait_for(
                     self._room.local_participant.unpublish_track(publication.sid), self._timeout
                 )
         with contextlib.suppress(Exception):

@@ -36,6 +36,7 @@ import logging
 
 from livekit import rtc
 
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import (
     AsimovError,
     AuthError,
@@ -225,7 +226,7 @@ class LiveKitTransport(Transport):
 
     async def _discover(self) -> None:
         try:
-            await asyncio.wait_for(self._found.wait(), self.discovery_timeout)
+            await wait_for(self._found.wait(), self.discovery_timeout)
         except TimeoutError:
             why = self._tracks.not_found(self.room_name, self._seen, self.discovery_timeout)
             raise RobotNotFound(why) from None
@@ -251,7 +252,7 @@ class LiveKitTransport(Transport):
         if reader is not None:
             reader.cancel()
             with contextlib.suppress(asyncio.CancelledError, Exception):
-                await asyncio.wait_for(reader, 2.0)
+                await wait_for(reader, 2.0)
         await self._media.close()
         room, self._room = self._room, None
         if room is not None:

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import logging
 import re
 
 from livekit import rtc
 
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import AuthError, LinkError, ServerUnreachable
 
 TELEMETRY_TRACK = "telemetry"
@@ -60,7 +60,7 @@ async def connect_room(room: rtc.Room, url: str, token: str, timeout: float) -> 
     # with its own timeout; the outer wait_for bounds the whole.
     options = rtc.RoomOptions(auto_subscribe=False, connect_timeout=max(1.0, timeout / 2))
     try:
-        await asyncio.wait_for(room.connect(url, token, options), timeout)
+        await wait_for(room.connect(url, token, options), timeout)
     except TimeoutError:
         raise ServerUnreachable(
             f"cannot reach LiveKit server at {url} within {timeout:g} s"
@@ -72,7 +72,7 @@ async def connect_room(room: rtc.Room, url: str, token: str, timeout: float) -> 
 async def leave_room(room: rtc.Room, timeout: float = 5.0) -> None:
     """Disconnect, bounded; a server that is already gone is not an error here."""
     with contextlib.suppress(TimeoutError, RuntimeError, rtc.ConnectError):
-        await asyncio.wait_for(room.disconnect(), timeout)
+        await wait_for(room.disconnect(), timeout)
 
 
 def disconnect_reason(reason: int) -> str:

@@ -29,6 +29,7 @@ from livekit import rtc
 from livekit.rtc.room import EventTypes
 
 from asimov_cli.model.text import escape_control
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import AuthError, LinkError, NoCamera, NoMicrophone, ObserveOnly
 from asimov_cli.session.media import (
     DEFAULT_MEDIA_TIMEOUT_S,
@@ -310,4 +311,4 @@ async def _read_video(track: rtc.Track, feed: Feed) -> None:
             feed.frame(frame.width, frame.height, rgb, now_us())
     finally:
         with contextlib.suppress(Exception):
-            await asyncio.wait_for(stream.aclose(), 1.0)
+            await wait_for(stream.aclose(), 1.0)

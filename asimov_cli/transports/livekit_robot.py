@@ -24,6 +24,7 @@ from collections.abc import Callable
 from livekit import rtc
 from livekit.rtc.participant import PublishDataError, PublishDataTrackError
 
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import LinkError
 from asimov_cli.session.media import RobotMedia
 from asimov_cli.session.transport import CommandHandler, RobotEndpoint
@@ -139,7 +140,7 @@ class LiveKitRobotEndpoint(RobotEndpoint):
             )
             return
         with contextlib.suppress(TimeoutError):
-            await asyncio.wait_for(
+            await wait_for(
                 participant.set_attributes({COMMANDS_TRACK_ATTRIBUTE: "1"}), self.connect_timeout
             )
 
@@ -153,7 +154,7 @@ class LiveKitRobotEndpoint(RobotEndpoint):
             return
         name = self.track_name
         try:
-            self._track = await asyncio.wait_for(
+            self._track = await wait_for(
                 room.local_participant.publish_data_track(name=name), self.connect_timeout
             )
         except TimeoutError:
@@ -274,7 +275,7 @@ class LiveKitRobotEndpoint(RobotEndpoint):
             if task is not None:
                 task.cancel()
                 with contextlib.suppress(asyncio.CancelledError, Exception):
-                    await asyncio.wait_for(task, 2.0)
+                    await wait_for(task, 2.0)
         await self._media.close()
         room, self._room = self._room, None
         if room is not None:

@@ -22,6 +22,7 @@ from livekit.rtc.participant import PublishTrackError
 
 from asimov_cli.media.frames import PCM_SAMPLE_BYTES, AudioChunk
 from asimov_cli.model.text import escape_control
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import LinkError, UsageError
 from asimov_cli.session.media import (
     CameraOut,
@@ -101,7 +102,7 @@ class LiveKitRobotMedia(RobotMedia):
         track = rtc.LocalVideoTrack.create_video_track(name, source)
         options = rtc.TrackPublishOptions(source=rtc.TrackSource.SOURCE_CAMERA, simulcast=False)
         try:
-            publication = await asyncio.wait_for(
+            publication = await wait_for(
                 room.local_participant.publish_track(track, options), self._timeout
             )
         except TimeoutError:

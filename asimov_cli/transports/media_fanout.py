@@ -19,6 +19,7 @@ from collections.abc import Callable
 
 from asimov_cli.media.frames import PCM_SAMPLE_BYTES, AudioChunk, VideoFrame
 from asimov_cli.model.text import escape_control
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session.errors import UsageError
 from asimov_cli.session.media import AudioHandler, VideoHandler
 
@@ -153,7 +154,7 @@ class Changes:
     async def wait(self, timeout: float) -> None:
         """Until the next change, or `timeout` seconds."""
         with contextlib.suppress(TimeoutError):
-            await asyncio.wait_for(self._event.wait(), max(0.0, timeout))
+            await wait_for(self._event.wait(), max(0.0, timeout))
 
 
 def no_such_camera(wanted: str, known: list[str], robot: str) -> UsageError:

@@ -23,6 +23,7 @@ import time
 from collections.abc import Mapping
 
 from asimov_cli.media.frames import AudioChunk, VideoFrame
+from asimov_cli.model.waits import wait_for
 from asimov_cli.recording.format import CAMERA_TOPIC, MICROPHONE_TOPIC, TRACK_KEY
 from asimov_cli.session.errors import NoCamera, NoMicrophone, ReadOnlySource, UsageError
 from asimov_cli.session.media import (
@@ -132,7 +133,7 @@ class ReplayMedia(MediaLink):
             if left <= 0:
                 return False
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._changed.wait(), left)
+                await wait_for(self._changed.wait(), left)
         return topic in self._tracks
 
     async def watch_camera(

@@ -38,6 +38,7 @@ import logging
 import socket
 from typing import Any
 
+from asimov_cli.model.waits import wait_for
 from asimov_cli.session import sdk
 from asimov_cli.session.errors import LaneBusy, LinkError, RobotNotFound
 from asimov_cli.session.notices import MAX_NOTICE_BYTES, STOP_TOPIC
@@ -159,7 +160,7 @@ class UdpTransport(Transport):
 
     async def _wait_for_first_state(self) -> None:
         try:
-            await asyncio.wait_for(self._first_state.wait(), self.discovery_timeout)
+            await wait_for(self._first_state.wait(), self.discovery_timeout)
         except TimeoutError:
             raise RobotNotFound(self._silence()) from None
 
