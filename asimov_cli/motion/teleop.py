@@ -267,13 +267,20 @@ class Teleop:
         self.on_change()
 
     def _notice_stop(self) -> None:
-        """Show a stop from another client, even while idle; a held motion ends by its guard."""
+        """A stop from another client: a motion ends here, with its zero; idle, it is shown.
+
+        Handled here rather than left to the motion's guard: a stop that comes as
+        the key is let go would otherwise end the motion without being named.
+        """
         session = self.session
         if session.stop_count != self._stops_seen and session.last_stop is not None:
             self._stops_seen = session.stop_count
-            if self._guard is None:
-                self.keys.latch_all(self._clock())
-                self.status.say(f"stopped by {session.last_stop.sender or 'an unnamed client'}")
+            self.keys.latch_all(self._clock())
+            why = f"stopped by {session.last_stop.sender or 'an unnamed client'}"
+            if self._guard is not None:
+                self._end_motion(why, "error")
+            else:
+                self.status.say(why)
                 self.on_change()
 
     def _end_motion(self, why: str | None, level: str, always: bool = False) -> None:

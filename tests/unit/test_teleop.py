@@ -115,6 +115,19 @@ async def test_a_stop_from_another_client_ends_the_motion_and_names_it() -> None
         assert not teleop.moving
 
 
+async def test_a_stop_that_comes_as_the_key_is_let_go_is_still_named() -> None:
+    async with teleop_on_sim() as (teleop, robot, _):
+        teleop.press("q")
+        await asyncio.sleep(0.2)
+        # In one turn: the notice, and the key's release (a key-up, or the deadman).
+        teleop.session.on_notice(STOP_TOPIC, stop_notice(1, 1), "asimov-bob@desk")
+        teleop.release("q")
+        await asyncio.sleep(0.2)
+        assert velocities(robot.commands)[-1] == (0.0, 0.0, 0.0)
+        assert teleop.status.banner == "stopped by asimov-bob@desk"
+        assert not teleop.moving
+
+
 async def test_stale_telemetry_stops_motion_and_a_held_key_does_not_resume() -> None:
     async with teleop_on_sim() as (teleop, robot, runner):
         hold = asyncio.create_task(hold_key(teleop, "w", 2.5))
