@@ -200,12 +200,10 @@ def main() -> int:
     try:
         with harness.livekit_server() as server:
             server.enter()
-            env = {k: v for k, v in os.environ.items() if not k.startswith(("LIVEKIT_", "MENLO_"))}
-            env |= {"NO_COLOR": "1", "MENLO_HOME": "/nonexistent-menlo-home"}
+            env = harness.cli_env()
             udp_sim = ["--udp", "--bind", EDGE, "--state-host", HERE]
             udp_cpu = cpu_of_tail(env, udp_sim, ["--udp", EDGE], args.seconds)
-            keys = ["--url", server.url, "--api-key", server.api_key]
-            keys += ["--api-secret", server.api_secret, "--room", "bench-tail"]
+            keys = server.room_options("bench-tail")
             lk_cpu = cpu_of_tail(env, [*keys, "--protocol", "sdk"], keys, args.seconds)
             udp_ms = asyncio.run(udp_commands(args.samples))
             lk_ms = asyncio.run(livekit_commands(server, args.samples))

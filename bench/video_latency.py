@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
 import statistics
 import subprocess
 import sys
@@ -115,10 +114,8 @@ def main() -> int:
     try:
         with harness.livekit_server() as server:
             server.enter()
-            env = {k: v for k, v in os.environ.items() if not k.startswith(("LIVEKIT_", "MENLO_"))}
-            env |= {"NO_COLOR": "1", "MENLO_HOME": "/nonexistent-menlo-home"}
-            keys = ["--url", server.url, "--api-key", server.api_key]
-            keys += ["--api-secret", server.api_secret, "--room", ROOM]
+            env = harness.cli_env()
+            keys = server.room_options(ROOM)
             asimov = [sys.executable, "-m", "asimov_cli"]
             robot = subprocess.Popen(
                 [*asimov, "sim", *keys], env=env, stderr=subprocess.PIPE, text=True

@@ -220,6 +220,11 @@ class LiveKitServer:
     _home_netns: int | None = None
     _threads_before: set[int] = field(default_factory=set)
 
+    def room_options(self, room: str) -> list[str]:
+        """`asimov`'s options that join `room` on this server with its API key."""
+        return ["--url", self.url, "--api-key", self.api_key, "--api-secret", self.api_secret,
+                "--room", room]  # fmt: skip
+
     def start(self, ready_timeout: float = 30.0) -> None:
         """Start the server and wait until GET / answers from inside the namespace."""
         argv = self.netns.command(
@@ -318,6 +323,16 @@ def cleanup_at_exit() -> None:
         server, netns = _live.pop()
         server.stop()
         netns.delete()
+
+
+def cli_env() -> dict[str, str]:
+    """This process's environment for an `asimov` child: no LiveKit or saved-robot settings.
+
+    Nothing of the user's own (LIVEKIT_*, MENLO_*, saved robots) chooses the robot;
+    output without colour.
+    """
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("LIVEKIT_", "MENLO_"))}
+    return env | {"NO_COLOR": "1", "MENLO_HOME": "/nonexistent-menlo-home"}
 
 
 @contextlib.contextmanager
