@@ -17,11 +17,7 @@ from __future__ import annotations
 import asyncio
 import base64
 import io
-import json
-import os
-import shutil
 import struct
-import subprocess
 import time
 from collections import Counter
 from pathlib import Path
@@ -31,6 +27,7 @@ import numpy as np
 import pytest
 from asimov_protocol.v1 import edge_cloud_pb2 as maker
 from cli_helpers import FAST, Run, spawn
+from foxglove_reader import Found, foxglove_node, read_with_foxglove
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
 from foxglove_schemas_protobuf.RawAudio_pb2 import RawAudio
 from google.protobuf.descriptor import FieldDescriptor
@@ -49,9 +46,6 @@ from asimov_cli.recording.format import (
 )
 from asimov_cli.recording.reader import RecordingReader
 
-FOXGLOVE_DIR = Path(__file__).resolve().parents[1] / "foxglove"
-SCRIPT = FOXGLOVE_DIR / "read_recording.mjs"
-PACKAGES = ("@mcap/core", "@foxglove/wasm-zstd", "protobufjs")
 MAKER_TYPES: dict[str, type[Message]] = {
     TELEMETRY_TOPIC: maker.EdgeTelemetry,
     EVENTS_TOPIC: maker.EdgeEvent,
@@ -64,42 +58,11 @@ MAGIC = b"\x89MCAP0\r\n"
 CHUNK_OPCODE = 0x06
 INDEXED_REFUSED = 3  # read_recording.mjs's exit status when McapIndexedReader refuses the file
 
-Found = dict[str, Any]
-
 
 @pytest.fixture
 def node() -> str:
     """The `node` binary, with the packages installed; skip (fail under CI=true) without them."""
-    path = shutil.which("node")
-    missing = [
-        name
-        for name in PACKAGES
-        if not (FOXGLOVE_DIR / "node_modules" / name / "package.json").exists()
-    ]
-    problem = None
-    if path is None:
-        problem = "`node` is not on PATH"
-    elif missing:
-        problem = f"{', '.join(missing)} missing: run `npm ci --prefix tests/foxglove`"
-    if problem is None:
-        assert path is not None
-        return path
-    if os.environ.get("CI") == "true":
-        pytest.fail(
-            f"the Foxglove reader check must run in CI: {problem} (scripts/test installs it)"
-        )
-    pytest.skip(f"Foxglove reader check: {problem}")
-
-
-def read_with_foxglove(node: str, path: Path) -> tuple[int, Found, str]:
-    """What read_recording.mjs found: exit status, its JSON, its stderr."""
-    done = subprocess.run(
-        [node, str(SCRIPT), str(path)], capture_output=True, text=True, timeout=60, check=False
-    )
-    assert done.stdout, (
-        f"read_recording.mjs printed nothing (exit {done.returncode}): {done.stderr}"
-    )
-    return done.returncode, json.loads(done.stdout), done.stderr
+    return foxglove_node()
 
 
 def _float32(value: float) -> float:

@@ -11,16 +11,13 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import shutil
-import subprocess
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
 import test_cli_livekit
 from asimov_protocol.v1 import edge_cloud_pb2 as maker
+from foxglove_reader import foxglove_node, read_with_foxglove
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
 from foxglove_schemas_protobuf.RawAudio_pb2 import RawAudio
 from mcap.reader import make_reader
@@ -80,29 +77,6 @@ def test_a_recorded_walk_holds_what_the_robot_received_and_replays(
     ]
 
 
-FOXGLOVE = Path(__file__).resolve().parents[1] / "foxglove"
-
-
-def _foxglove_reader(path: Path) -> dict[str, Any]:
-    """What Foxglove's own reader (tests/foxglove/read_recording.mjs) found in `path`."""
-    node = shutil.which("node")
-    if node is None or not (FOXGLOVE / "node_modules" / "@mcap" / "core").exists():
-        problem = "node, or `npm ci --prefix tests/foxglove`, is missing"
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"the Foxglove reader check must run in CI: {problem}")
-        pytest.skip(f"Foxglove reader check: {problem}")
-    done = subprocess.run(
-        [node, str(FOXGLOVE / "read_recording.mjs"), str(path)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr
-    found: dict[str, Any] = json.loads(done.stdout)
-    return found
-
-
 def test_a_recording_over_livekit_holds_the_robots_camera_and_microphone(
     env: dict[str, str], tmp_path: Path
 ) -> None:
@@ -146,7 +120,8 @@ def test_a_recording_over_livekit_holds_the_robots_camera_and_microphone(
     assert len(pcm) >= 48000
     assert dominant_frequency(pcm.reshape(-1, 1), 48000) == pytest.approx(440.0, abs=3.0)
 
-    found = _foxglove_reader(path)
+    status, found, stderr = read_with_foxglove(foxglove_node(), path)
+    assert status == 0, stderr
     assert found["decodeErrors"] == []
     for way in ("indexed", "stream"):
         schemas = {c["topic"]: c["schemaName"] for c in found[way]["channels"]}
