@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import asyncio
+from asyncio import timeout
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
 
 import pytest
 
+from asimov_cli.model.modes import RobotMode
+from asimov_cli.model.waits import wait_for
 from asimov_cli.motion.ending import MotionResult, Sent
 from asimov_cli.motion.trajectory_file import load_trajectory
 from asimov_cli.motion.trajectory_speed import Interp
@@ -53,21 +56,44 @@ async def test_the_plan_streams_then_stand(tmp_path: Path) -> None:
 async def test_a_robot_that_goes_limp_mid_trajectory_gets_no_stand(tmp_path: Path) -> None:
     async with simulated() as (session, robot):
         plan = await plan_from_robot(session, load_trajectory(nod(tmp_path)), OPTIONS, 5)
+        damp_after_packet(session, robot, 10)
         result, sent = MotionResult(), []
-        task = asyncio.create_task(
-            play(session, plan, hold=False, on_send=sent.append, result=result)
-        )
-        async with asyncio.timeout(BOUND_S):
-            while len(sent) < 10:
-                await asyncio.sleep(0.01)
-        damp = codec.CommandEncoder().envelope(codec.mode("DAMP")).SerializeToString()
-        robot.handle_command(damp, codec.now_us())
         with pytest.raises(RobotWentLimp):
-            await asyncio.wait_for(task, BOUND_S)
+            await wait_for(
+                play(session, plan, hold=False, on_send=sent.append, result=result), BOUND_S
+            )
     modes = [c.command.mode.mode for c in robot.commands if c.kind == "mode"]
     assert modes == [pb.MODE_DAMP]  # the outside DAMP, and no STAND after it
+    assert [c.kind for c in robot.commands] == ["trajectory"] * 10 + ["mode"]
     assert result.final_sequence is None
     assert result.final_skipped == "the robot went to DAMP during the trajectory"
+
+
+def damp_after_packet(session: RobotSession, robot: SimRobot, count: int) -> None:
+    """The robot goes to DAMP after `count` packets, and telemetry says so before the next one.
+
+    The order matters: a trajectory packet starts a session from DAMP (facts §3),
+    so one that reaches the robot before telemetry has reported the DAMP takes
+    the robot back to MOVE and the stream never learns of the DAMP. That race
+    is the firmware's (docs/safety.md); this test holds the next packet back
+    until the DAMP has been reported, the case the stream can act on.
+    """
+    send, sends = session.send, 0
+
+    async def send_then_damp(body: codec.CommandBody) -> pb.CloudCommand:
+        nonlocal sends
+        command = await send(body)
+        sends += 1
+        if sends == count:
+            async with timeout(BOUND_S):
+                while len(robot.commands) < count:  # the packet is still on its way
+                    await asyncio.sleep(0.001)
+            damp = codec.CommandEncoder().envelope(codec.mode("DAMP")).SerializeToString()
+            robot.handle_command(damp, codec.now_us())
+            await session.wait_for_mode(RobotMode.DAMP, BOUND_S)
+        return command
+
+    session.send = send_then_damp  # type: ignore[method-assign]
 
 
 async def test_a_robot_in_damp_or_move_is_refused_before_anything_is_sent(tmp_path: Path) -> None:
