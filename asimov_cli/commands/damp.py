@@ -1,10 +1,13 @@
-"""`asimov damp`: send DAMP once and wait until telemetry reports it.
+"""`asimov damp`: send DAMP, stop every asimov motion in the room, wait until telemetry reports it.
 
 DAMP makes every actuator compliant: a standing robot collapses (facts §3).
 It is not an emergency stop. So in STAND or MOVE (or a mode this client does
 not know) the command asks first, on the terminal; `--yes` skips the
 question. Without a terminal to ask on and without `--yes` it refuses with
 exit 2 and sends nothing. Declining exits 4 and sends nothing.
+
+Another client's trajectory would undo a lone DAMP with its next packet, so
+the DAMP goes with a stop notice and a second DAMP (motion/damp.py).
 """
 
 from __future__ import annotations
@@ -46,10 +49,12 @@ def damp(
         bool, typer.Option("--json", help="Print the result as one JSON object.")
     ] = False,
 ) -> None:
-    """Send DAMP once (every joint goes limp) and wait until the robot reports DAMP.
+    """Send DAMP (every joint goes limp) and wait until the robot reports DAMP.
 
     A standing robot collapses: in STAND or MOVE this asks for confirmation
     first (--yes skips it; with no terminal to ask on, --yes is required).
+    Every asimov walk or trajectory in the room stops at once, and no STAND
+    follows it; 0.3 s later a second DAMP makes sure none of them undid it.
     Exit 0 when DAMP is reported, 3 when not within --timeout, 4 when declined.
     """
     conn = connection_options(ctx, sends_commands=True)
@@ -65,8 +70,8 @@ async def _damp(
     interactive: bool,
 ) -> None:
     from asimov_cli.model.modes import RobotMode
+    from asimov_cli.motion.damp import hold_damp, send_damp
     from asimov_cli.session.errors import Cancelled, UsageError
-    from asimov_cli.wire import codec
 
     async with open_session(conn) as robot:
         before = await robot.wait_for_telemetry(conn.discovery_timeout)
@@ -81,24 +86,27 @@ async def _damp(
                 )
             if not await confirm(f"{risk[0].upper()}{risk[1:]}. Send DAMP? [y/N] "):
                 raise Cancelled("DAMP not sent")
-        sent = await robot.send(codec.mode("DAMP"))
+        sent = await send_damp(robot)
+        await hold_damp(robot, sent)
         protocol = str(robot.protocol)
         reached = None if no_wait else await robot.wait_for_mode(RobotMode.DAMP, timeout)
     result = {
         "sent": "MODE_DAMP",
-        "sequence": sent.sequence,
+        "sequence": sent.first.sequence,
+        "sequences": sent.sequences,
+        "notice_sent": sent.told,
         "mode_before": str(before.mode),
         "mode": str(reached.mode) if reached is not None else None,
         "protocol": protocol,
     }
+    seq = ", ".join(str(sequence) for sequence in sent.sequences)
+    told = "; stop notice sent to the room" if sent.told else ""
     if as_json:
         write_line(json.dumps(result, separators=(",", ":")))
     elif reached is None:
-        write_line(f"DAMP sent (seq {sent.sequence}); not waiting; {protocol} protocol")
+        write_line(f"DAMP sent (seq {seq}); not waiting; {protocol} protocol{told}")
     else:
-        write_line(
-            f"robot is in DAMP (was {before.mode}; seq {sent.sequence}); {protocol} protocol"
-        )
+        write_line(f"robot is in DAMP (was {before.mode}; seq {seq}); {protocol} protocol{told}")
 
 
 async def confirm(question: str) -> bool:

@@ -75,7 +75,7 @@ VERBS: tuple[Verb, ...] = (
     Verb(
         "damp",
         _PACKAGE + "damp",
-        "Send DAMP once (every joint goes limp) and wait until the robot reports DAMP.",
+        "Send DAMP (every joint goes limp) and wait until the robot reports DAMP.",
     ),
     Verb(
         "play-trajectory",

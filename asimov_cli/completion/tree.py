@@ -1564,8 +1564,8 @@ ROOT: Node = {
             'group': False,
             'hidden': False,
             'supported': True,
-            'zsh_help': 'Send DAMP once (every joint goes limp) and...',
-            'fish_help': 'Send DAMP once (every joint goes limp) and...',
+            'zsh_help': 'Send DAMP (every joint goes limp) and wait...',
+            'fish_help': 'Send DAMP (every joint goes limp) and wait...',
             'params': [
                 {
                     'name': 'yes',

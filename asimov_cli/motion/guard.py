@@ -4,6 +4,8 @@ A motion (walk, a trajectory, the dashboard's teleop) takes a guard when it
 starts. Before each command it calls `check()`, which raises when:
 
 - another client sent `asimov stop` since the guard was taken (StoppedByPeer, exit 4);
+  or `asimov damp`, which sends the same stop marked DAMP: then `damped_by` names
+  it, and the motion's last word must not undo the DAMP (no STAND);
 - the link was interrupted (the SDK reconnecting) since then: motion never
   resumes across a reconnect, even once telemetry is fresh again (LinkInterrupted);
 - telemetry is not fresh: nothing for more than the session's `stale_after`
@@ -41,6 +43,7 @@ class MotionGuard:
         self._restarts = session.state_watch.restarts
         self._was_active = False  # seen in STAND or MOVE since the motion started
         self.went_limp = False
+        self.damped_by: str | None = None  # "stopped by bob, who sent DAMP"
         self.check_mode()
 
     def check_mode(self) -> None:
@@ -60,8 +63,11 @@ class MotionGuard:
         session.raise_if_lost()
         if session.fault is not None:
             raise session.fault
-        if session.stop_count > self._stops and session.last_stop is not None:
-            raise StoppedByPeer(f"stopped by {session.last_stop.sender or 'an unnamed client'}")
+        stop = session.last_stop
+        if session.stop_count > self._stops and stop is not None:
+            if stop.damp:
+                self.damped_by = stop.by()
+            raise StoppedByPeer(stop.by())
         if session.interruption_count > self._interruptions:
             raise LinkInterrupted(
                 f"the link to the robot was interrupted ({session.last_interruption}); "

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 from asimov_cli.model.state import LinkHealth
 from asimov_cli.model.waits import wait_for
+from asimov_cli.motion.damp import DampSent, hold_damp, send_damp
 from asimov_cli.motion.ending import MotionResult, ZeroNotDelivered, send_final
 from asimov_cli.motion.guard import MotionGuard
 from asimov_cli.motion.limits import TELEOP_DEFAULT_STEP, TELEOP_RATE_HZ, TELEOP_SPEED_STEPS
@@ -173,6 +174,26 @@ class Teleop:
             self.status.last_sent = f"zero seq {command.sequence}"
         self.on_change()
 
+    async def damp(self) -> pb.CloudCommand:
+        """After `halt`: DAMP, the stop notice to the room, then a second DAMP (motion/damp.py).
+
+        The second DAMP goes on a task like a final zero, so `settle` (before a
+        STAND), `suspend` and `close` wait for it.
+        """
+        sent = await send_damp(self.session)
+        if sent.told:
+            task = asyncio.ensure_future(self._hold_damp(sent))
+            self._finals.add(task)
+            task.add_done_callback(self._finals.discard)
+        return sent.first
+
+    async def _hold_damp(self, sent: DampSent) -> None:
+        try:
+            await hold_damp(self.session, sent)
+        except AsimovError as error:
+            self.status.say(f"second DAMP not sent: {error}", "error")
+            self.on_change()
+
     async def settle(self) -> None:
         """Wait until every zero still being delivered (send_final's retries) is done."""
         while self._finals:
@@ -276,7 +297,7 @@ class Teleop:
         if session.stop_count != self._stops_seen and session.last_stop is not None:
             self._stops_seen = session.stop_count
             self.keys.latch_all(self._clock())
-            why = f"stopped by {session.last_stop.sender or 'an unnamed client'}"
+            why = session.last_stop.by()
             if self._guard is not None:
                 self._end_motion(why, "error")
             else:

@@ -11,10 +11,12 @@ packets stop for 200 ms it auto-DAMPs, so a standing robot collapses. Hence:
   the maker's way back from MOVE: the end of the plan (after `hold` keeps
   streaming the final pose until cancelled), Ctrl-C, SIGTERM, an error, stale
   telemetry, an interrupted link or `asimov stop`. Never DAMP, and never just
-  falling silent: a STAND that cannot be delivered is reported. The one
-  exception: when the robot itself went to DAMP during the trajectory (a fall,
-  a fault), the stream stops and no STAND follows, which would stiffen and lift
-  a robot that has just collapsed;
+  falling silent: a STAND that cannot be delivered is reported. The exceptions:
+  when the robot went to DAMP during the trajectory (a fall, a fault), or
+  another client's `asimov damp` said it sent DAMP, the stream stops and no
+  STAND follows, which would stiffen and lift a robot that has just collapsed.
+  A DAMP nobody announced can be undone by the next packet before telemetry
+  reports it (the firmware starts a session from DAMP): see docs/safety.md;
 - before anything is sent the robot's state is checked: DAMP is refused unless
   `from_damp` (PD then engages on a limp robot, from its measured pose), MOVE
   is refused (a walk or another trajectory owns the robot).
@@ -147,9 +149,12 @@ def _limp(guard: MotionGuard, result: MotionResult) -> bool:
     """True (and noted) when the robot went limp during the trajectory: no STAND then.
 
     The session is over (the robot is in DAMP), and STAND would stiffen, and
-    lift, a robot that just fell or faulted: that is the operator's call.
+    lift, a robot that just fell or faulted: that is the operator's call. So
+    after another client's DAMP, whether or not telemetry has reported it yet.
     """
     guard.check_mode()
-    if guard.went_limp:
+    if guard.damped_by is not None:
+        result.final_skipped = f"{guard.damped_by} during the trajectory"
+    elif guard.went_limp:
         result.final_skipped = "the robot went to DAMP during the trajectory"
-    return guard.went_limp
+    return guard.went_limp or guard.damped_by is not None

@@ -1,4 +1,4 @@
-"""Room-wide notices between asimov clients: today, the stop request of `asimov stop`.
+"""Room-wide notices between asimov clients: today, the stop request of `asimov stop` and `damp`.
 
 A zero velocity alone cannot stop a `walk` running in another terminal: it
 would re-send its velocity 100 ms later. So `asimov stop` also sends a notice
@@ -9,6 +9,11 @@ heard that the sender joined). The robot ignores the topic; every asimov motion
 sender's participant identity as the LiveKit link reports it, never a name
 inside the payload. Anything on the topic is a stop: a stop request that cannot
 be read still stops.
+
+`asimov damp` sends the same stop with `"damp": true`: its sender has just sent
+DAMP. A motion told so stops without its usual last word (a trajectory's
+STAND would lift the robot back up), and the damp follows with a second DAMP
+(motion/damp.py).
 """
 
 from __future__ import annotations
@@ -28,17 +33,34 @@ class StopRequest:
     sender: str
     received_mono: float
     sequence: int | None = None
+    damp: bool = False
+    """The sender sent DAMP: nothing may undo it (no STAND after a trajectory)."""
+
+    def by(self) -> str:
+        """Who stopped the motion, as the user reads it: "stopped by bob, who sent DAMP"."""
+        who = f"stopped by {self.sender or 'an unnamed client'}"
+        return f"{who}, who sent DAMP" if self.damp else who
 
 
-def stop_notice(sequence: int, sent_us: int) -> bytes:
-    """The payload `asimov stop` publishes: small JSON naming its zero command's sequence."""
-    body = {"asimov": "stop", "v": NOTICE_VERSION, "sequence": sequence, "sent_us": sent_us}
+def stop_notice(sequence: int, sent_us: int, *, damp: bool = False) -> bytes:
+    """The payload `asimov stop` publishes: small JSON naming its zero command's sequence.
+
+    `damp`: `asimov damp` publishes it, naming its DAMP command's sequence.
+    """
+    body: dict[str, object] = {
+        "asimov": "stop",
+        "v": NOTICE_VERSION,
+        "sequence": sequence,
+        "sent_us": sent_us,
+    }
+    if damp:
+        body["damp"] = True
     return json.dumps(body, separators=(",", ":")).encode()
 
 
 def read_stop_notice(payload: bytes, sender: str, received_mono: float) -> StopRequest:
     """The StopRequest for a payload on STOP_TOPIC (whatever it holds, it is a stop)."""
-    sequence = None
+    sequence, damp = None, False
     if len(payload) <= MAX_NOTICE_BYTES:
         try:
             body = json.loads(payload)
@@ -48,4 +70,5 @@ def read_stop_notice(payload: bytes, sender: str, received_mono: float) -> StopR
             value = body.get("sequence")
             if isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 2**32:
                 sequence = value
-    return StopRequest(sender, received_mono, sequence)
+            damp = body.get("damp") is True
+    return StopRequest(sender, received_mono, sequence, damp)

@@ -133,14 +133,16 @@ class SessionOutbound(SessionInbound):
         """Send a zero velocity."""
         return await self.send(codec.zero_velocity())
 
-    async def broadcast_stop(self, sequence: int) -> bool:
+    async def broadcast_stop(self, sequence: int, *, damp: bool = False) -> bool:
         """Tell every other asimov client in the room to stop its motion (see notices.py).
 
-        `sequence` is that of the zero velocity this client sent; False when the
-        link has no other clients to tell (the in-process simulator).
+        `sequence` is that of the zero velocity this client sent (`damp`: of its
+        DAMP); False when the link has no other clients to tell (the in-process
+        simulator).
         """
         self._raise_if_lost()
-        return await self.transport.send_notice(STOP_TOPIC, stop_notice(sequence, self._clock_us()))
+        notice = stop_notice(sequence, self._clock_us(), damp=damp)
+        return await self.transport.send_notice(STOP_TOPIC, notice)
 
     async def system_info(self) -> dict[str, str] | None:
         """The robot's model and OS version from its `edge.getSystemInfo` RPC (SDK protocol).

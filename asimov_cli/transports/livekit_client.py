@@ -58,7 +58,7 @@ from asimov_cli.transports.livekit_connect import (
 )
 from asimov_cli.transports.livekit_media import LiveKitMedia
 from asimov_cli.transports.livekit_rejoin import TokenSource, rejoin
-from asimov_cli.transports.livekit_send import publish_command, publish_notice
+from asimov_cli.transports.livekit_send import NOTICE_ATTRIBUTE, publish_command, publish_notice
 from asimov_cli.transports.livekit_token import check_token, read_claims
 from asimov_cli.transports.robot_tracks import OTHER_TRACK_GRACE_S, RobotTracks, Verdict
 from asimov_cli.wire.codec import MAX_COMMAND_BYTES, now_us
@@ -367,8 +367,10 @@ class LiveKitTransport(Transport):
 
     def _on_stop_stream(self, reader: rtc.TextStreamReader, sender: str) -> None:
         # The stream's opening is the stop: act on it now, not once its text is read.
+        # The header carries the payload (publish_notice); one without it still stops.
         if self._sink is not None and not self._closing:
-            self._sink.on_notice(STOP_TOPIC, b"", sender)
+            payload = (reader.info.attributes or {}).get(NOTICE_ATTRIBUTE, "")
+            self._sink.on_notice(STOP_TOPIC, payload.encode()[: MAX_NOTICE_BYTES + 1], sender)
         drain = asyncio.get_running_loop().create_task(self._drain(reader))
         self._drains.add(drain)
         drain.add_done_callback(self._drains.discard)

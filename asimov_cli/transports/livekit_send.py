@@ -14,6 +14,9 @@ from livekit.rtc.participant import PublishDataError
 from asimov_cli.session.errors import LinkError
 from asimov_cli.transports.livekit_connect import COMMANDS_TOPIC
 
+NOTICE_ATTRIBUTE = "asimov.notice"
+"""The text stream header's copy of a notice's payload (see publish_notice)."""
+
 
 async def publish_command(room: rtc.Room, robot: str, payload: bytes, timeout_s: float) -> None:
     """One command, as a reliable data packet on `commands` addressed to `robot` alone."""
@@ -40,10 +43,15 @@ async def publish_notice(room: rtc.Room, topic: str, payload: bytes, timeout_s: 
     A text stream, not a data packet: its receiver is told the sender's identity
     even when it has not yet heard that the sender joined (a data packet's sender
     is then unknown to the SDK, and `asimov stop` sends within a second of joining).
+    The payload is the text and also the header's `NOTICE_ATTRIBUTE`, so a
+    receiver that acts on the stream's opening has it (`asimov damp`'s mark).
     """
     try:
+        text = payload.decode()
         async with asyncio.timeout(timeout_s):
-            await room.local_participant.send_text(payload.decode(), topic=topic)
+            await room.local_participant.send_text(
+                text, topic=topic, attributes={NOTICE_ATTRIBUTE: text}
+            )
     except TimeoutError:
         raise LinkError(f"sending the {topic} notice timed out") from None
     except (rtc.StreamError, UnicodeDecodeError) as exc:

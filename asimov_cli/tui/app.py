@@ -336,7 +336,7 @@ class DashboardApp(App[int]):
         if mode == "STAND":
             await teleop.settle()  # a zero retried after STAND would make it walk
         try:
-            command = await session.send(codec.mode(mode))
+            command = await (teleop.damp() if mode == "DAMP" else session.send(codec.mode(mode)))
         except Exception as error:  # shown, never a crash: the app stays up
             teleop.status.say(f"{mode} not sent: {error}", "error")
         else:

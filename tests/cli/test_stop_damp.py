@@ -51,6 +51,8 @@ def test_damp_yes_sends_damp_once_and_waits_for_it(run: Run, sim_robots: list[Si
     commands = sim_robots[0].commands
     assert [c.command.mode.mode for c in commands] == [pb.MODE_DAMP]
     assert commands[0].command.sequence == out["sequence"]
+    # The in-process simulator has no other clients: no notice heard, no second DAMP.
+    assert out["sequences"] == [out["sequence"]] and out["notice_sent"] is False
 
 
 def test_damp_of_a_robot_already_limp_needs_no_confirmation(

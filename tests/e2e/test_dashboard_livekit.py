@@ -247,7 +247,7 @@ def test_keys_in_a_terminal_reach_the_robot(env: dict[str, str], tmp_path: Path)
         (space_zero,) = after_space[len(after_release) :]
         assert space_zero.is_zero and space_zero.sequence > zero.sequence, why
 
-        # DAMP asks first: n sends nothing, y sends one DAMP.
+        # DAMP asks first: n sends nothing, y sends DAMP (twice: motion/damp.py).
         since = dashboard.mark()
         dashboard.press(b"x")
         dashboard.wait_for("y: yes", since)
@@ -260,11 +260,12 @@ def test_keys_in_a_terminal_reach_the_robot(env: dict[str, str], tmp_path: Path)
         dashboard.press(b"x")
         dashboard.wait_for("y: yes", since)
         dashboard.press(b"y")
-        after_damp = received_when(record, count_grows(len(after_space)))
+        after_damp = received_when(record, count_grows(len(after_space) + 1))
         why = explain(dashboard, record)
         assert after_damp[: len(after_space)] == after_space, why
-        (damp,) = after_damp[len(after_space) :]
-        assert damp.kind == "mode" and damp.command.mode.mode == maker.MODE_DAMP, why
+        damps = after_damp[len(after_space) :]  # and the second, after the stop notice
+        modes = [(c.kind, c.command.mode.mode) for c in damps]
+        assert modes == [("mode", maker.MODE_DAMP)] * 2, why
 
         # ctrl+c (raw mode: a key, not SIGINT) quits cleanly and sends nothing more.
         dashboard.press(b"\x03")

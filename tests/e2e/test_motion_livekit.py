@@ -510,14 +510,14 @@ def test_stand_from_damp_sends_one_stand_and_waits_for_the_ramp(
     no_traceback(result.stderr)
 
 
-def test_damp_needs_confirmation_then_sends_one_damp(env: dict[str, str], tmp_path: Path) -> None:
+def test_damp_needs_confirmation_then_sends_damp_twice(env: dict[str, str], tmp_path: Path) -> None:
     record = tmp_path / "commands.ndjson"
     with robot(env, "--record", str(record)):  # standing
         refused = run_cli(env, "damp")
         time.sleep(0.3)
         after_refusal = received(record)
         result = run_cli(env, "damp", "--yes", "--json")
-        commands = received_when(record, lambda cs: len(cs) >= 1)
+        commands = received_when(record, lambda cs: len(cs) >= 2)
     assert refused.returncode == 2, refused.stderr
     assert refused.stdout == ""
     (line,) = refused.stderr.splitlines()
@@ -528,9 +528,12 @@ def test_damp_needs_confirmation_then_sends_one_damp(env: dict[str, str], tmp_pa
     answer = json.loads(result.stdout)
     assert answer["sent"] == "MODE_DAMP" and answer["mode"] == "DAMP"
     assert answer["mode_before"] == "STAND"
-    (command,) = commands
-    assert command.kind == "mode" and command.command.mode.mode == maker.MODE_DAMP
-    assert command.sequence == answer["sequence"]
+    # The room may hold another asimov client: the stop notice, then a second DAMP
+    # over any trajectory packet that was in flight (motion/damp.py).
+    assert answer["notice_sent"] is True
+    assert [(c.kind, c.command.mode.mode) for c in commands] == [("mode", maker.MODE_DAMP)] * 2
+    assert [c.sequence for c in commands] == answer["sequences"]
+    assert answer["sequence"] == answer["sequences"][0]
 
 
 REFUSED_WALKS = [

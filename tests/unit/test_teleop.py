@@ -16,6 +16,7 @@ from asimov_cli.sim import SimConfig, SimRobot, SimRunner
 from asimov_cli.sim.record import ReceivedCommand
 from asimov_cli.transports.inprocess import InProcessLink
 from asimov_cli.wire import codec
+from asimov_cli.wire import edge_cloud_pb2 as pb
 
 BOUND_S = 10.0
 REPEAT_S = 0.033  # a terminal's auto-repeat interval
@@ -126,6 +127,36 @@ async def test_a_stop_that_comes_as_the_key_is_let_go_is_still_named() -> None:
         assert velocities(robot.commands)[-1] == (0.0, 0.0, 0.0)
         assert teleop.status.banner == "stopped by asimov-bob@desk"
         assert not teleop.moving
+
+
+async def test_a_damp_from_another_client_is_named_as_one() -> None:
+    async with teleop_on_sim() as (teleop, robot, _):
+        teleop.press("q")
+        await asyncio.sleep(0.2)
+        notice = stop_notice(1, 1, damp=True)
+        teleop.session.on_notice(STOP_TOPIC, notice, "asimov-bob@desk")
+        await asyncio.sleep(0.2)
+        assert velocities(robot.commands)[-1] == (0.0, 0.0, 0.0)
+        assert teleop.status.banner == "stopped by asimov-bob@desk, who sent DAMP"
+
+
+async def test_damp_in_a_room_sends_its_second_damp_before_a_stand() -> None:
+    async with teleop_on_sim() as (teleop, robot, _):
+
+        async def someone_is_there(topic: str, payload: bytes) -> bool:
+            return True
+
+        teleop.session.transport.send_notice = someone_is_there  # type: ignore[method-assign]
+        teleop.press("w")
+        await asyncio.sleep(0.2)
+        await teleop.halt()
+        first = await teleop.damp()
+        await teleop.settle()  # what the dashboard does before a STAND
+        await teleop.session.send(codec.mode("STAND"))
+        await asyncio.sleep(0.1)
+    modes = [c.command for c in robot.commands if c.kind == "mode"]
+    assert [c.mode.mode for c in modes] == [pb.MODE_DAMP, pb.MODE_DAMP, pb.MODE_STAND]
+    assert modes[0].sequence == first.sequence
 
 
 async def test_stale_telemetry_stops_motion_and_a_held_key_does_not_resume() -> None:

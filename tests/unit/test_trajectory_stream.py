@@ -16,7 +16,8 @@ from asimov_cli.motion.ending import MotionResult, Sent
 from asimov_cli.motion.trajectory_file import load_trajectory
 from asimov_cli.motion.trajectory_speed import Interp
 from asimov_cli.motion.trajectory_stream import PlayOptions, plan_from_robot, play
-from asimov_cli.session.errors import NotReached, RobotWentLimp, UsageError
+from asimov_cli.session.errors import NotReached, RobotWentLimp, StoppedByPeer, UsageError
+from asimov_cli.session.notices import STOP_TOPIC, stop_notice
 from asimov_cli.session.session import RobotSession
 from asimov_cli.sim import SimConfig, SimRobot, SimRunner
 from asimov_cli.transports.inprocess import InProcessLink
@@ -94,6 +95,47 @@ def damp_after_packet(session: RobotSession, robot: SimRobot, count: int) -> Non
         return command
 
     session.send = send_then_damp  # type: ignore[method-assign]
+
+
+async def notice_mid_trajectory(
+    tmp_path: Path, notice: bytes
+) -> tuple[SimRobot, MotionResult, int, StoppedByPeer]:
+    """Play the nod, and after 10 packets a stop notice from asimov-bob@desk arrives.
+
+    What the robot received, the result, the plan's length and what the play raised.
+    """
+    async with simulated() as (session, robot):
+        plan = await plan_from_robot(session, load_trajectory(nod(tmp_path)), OPTIONS, 5)
+        result, sent = MotionResult(), []
+        task = asyncio.create_task(
+            play(session, plan, hold=False, on_send=sent.append, result=result)
+        )
+        async with timeout(BOUND_S):
+            while len(sent) < 10:
+                await asyncio.sleep(0.01)
+        session.on_notice(STOP_TOPIC, notice, "asimov-bob@desk")
+        with pytest.raises(StoppedByPeer) as raised:
+            await wait_for(task, BOUND_S)
+        await asyncio.sleep(0.1)
+    return robot, result, plan.segment_count, raised.value
+
+
+async def test_a_damp_notice_ends_the_trajectory_without_stand(tmp_path: Path) -> None:
+    # Another client's `asimov damp`: its DAMP may not be in telemetry yet (the
+    # next packet would undo it), so the notice alone must stop the stream.
+    notice = stop_notice(1, 1, damp=True)
+    robot, result, planned, error = await notice_mid_trajectory(tmp_path, notice)
+    assert str(error) == "stopped by asimov-bob@desk, who sent DAMP"
+    assert {c.kind for c in robot.commands} == {"trajectory"}  # no STAND
+    assert len(robot.commands) < planned
+    assert result.final_skipped == "stopped by asimov-bob@desk, who sent DAMP during the trajectory"
+
+
+async def test_a_plain_stop_notice_ends_the_trajectory_with_stand(tmp_path: Path) -> None:
+    robot, result, _, error = await notice_mid_trajectory(tmp_path, stop_notice(1, 1))
+    assert str(error) == "stopped by asimov-bob@desk"
+    assert robot.commands[-1].command.mode.mode == pb.MODE_STAND
+    assert result.final_skipped is None
 
 
 async def test_a_robot_in_damp_or_move_is_refused_before_anything_is_sent(tmp_path: Path) -> None:
