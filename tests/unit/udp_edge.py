@@ -38,6 +38,26 @@ def free_udp_port() -> int:
         return int(sock.getsockname()[1])
 
 
+def bound_elsewhere(address: str, avoid: int) -> socket.socket:
+    """A UDP socket bound on `address` to any port but `avoid`.
+
+    `avoid` is the client's state port, found free a moment ago: the kernel may
+    hand it out again to the edge's own sockets before the client binds it, and
+    the client then fails with LaneBusy (it did so once in a CI run).
+    """
+    held: list[socket.socket] = []
+    try:
+        while True:
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.bind((address, 0))
+            if sock.getsockname()[1] != avoid:
+                return sock
+            held.append(sock)  # kept while the next bind takes another port
+    finally:
+        for sock in held:
+            sock.close()
+
+
 def document(model: str = "asimov_1", os_version: str = "0.2.3", **extra: Any) -> bytes:
     """A version answer's body."""
     return json.dumps({"robot_model": model, "robot_os_version": os_version, **extra}).encode()
@@ -134,7 +154,7 @@ class FakeEdge:
     async def start(self) -> None:
         loop = asyncio.get_running_loop()
         self._commands, _ = await loop.create_datagram_endpoint(
-            lambda: _Recorder(self.payloads), local_addr=(HOST, 0)
+            lambda: _Recorder(self.payloads), sock=bound_elsewhere(HOST, self.state_port)
         )
         self.command_port = self._commands.get_extra_info("sockname")[1]
 
@@ -157,8 +177,7 @@ class FakeEdge:
         """One datagram to the client's state port, from `source`."""
         sender = self._senders.get(source)
         if sender is None:
-            sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            sender.bind((source, 0))
+            sender = bound_elsewhere(source, self.state_port)
             self._senders[source] = sender
         sender.sendto(payload, (HOST, self.state_port))
 
