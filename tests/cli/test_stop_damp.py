@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from cli_helpers import FAST, Run
 from terminal import answered_on_a_terminal
 
+from asimov_cli.session.notices import StopRequest, read_stop_notice
 from asimov_cli.sim import SimRobot
+from asimov_cli.transports import inprocess
 from asimov_cli.wire import edge_cloud_pb2 as pb
 
 
@@ -53,6 +56,29 @@ def test_damp_yes_sends_damp_once_and_waits_for_it(run: Run, sim_robots: list[Si
     assert commands[0].command.sequence == out["sequence"]
     # The in-process simulator has no other clients: no notice heard, no second DAMP.
     assert out["sequences"] == [out["sequence"]] and out["notice_sent"] is False
+
+
+def test_damp_with_others_in_the_room_tells_them_and_sends_a_second_damp(
+    run: Run, sim_robots: list[SimRobot], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    notices: list[bytes] = []
+
+    async def someone_heard(self: object, topic: str, payload: bytes) -> bool:
+        notices.append(payload)
+        return True  # as over LiveKit: another client in the room
+
+    monkeypatch.setattr(inprocess._ClientEnd, "send_notice", someone_heard)
+    result = run(*FAST, "damp", "--yes")
+    assert result.exit_code == 0, result.stderr
+    commands = sim_robots[0].commands
+    assert [c.command.mode.mode for c in commands] == [pb.MODE_DAMP, pb.MODE_DAMP]
+    first, second = (c.command.sequence for c in commands)
+    assert result.stdout == (
+        f"robot is in DAMP (was STAND; seq {first}, {second}); cloud protocol; "
+        "stop notice sent to the room\n"
+    )
+    (notice,) = notices
+    assert read_stop_notice(notice, "", 0.0) == StopRequest("", 0.0, first, damp=True)
 
 
 def test_damp_of_a_robot_already_limp_needs_no_confirmation(
