@@ -27,7 +27,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from dataclasses import dataclass
 
 from asimov_cli.model.state import LinkHealth
@@ -182,9 +182,7 @@ class Teleop:
         """
         sent = await send_damp(self.session)
         if sent.told:
-            task = asyncio.ensure_future(self._hold_damp(sent))
-            self._finals.add(task)
-            task.add_done_callback(self._finals.discard)
+            self._start_final(self._hold_damp(sent))
         return sent.first
 
     async def _hold_damp(self, sent: DampSent) -> None:
@@ -316,7 +314,11 @@ class Teleop:
         self._changed()
 
     def _send_zero(self) -> None:
-        task = asyncio.ensure_future(self._deliver_zero())
+        self._start_final(self._deliver_zero())
+
+    def _start_final(self, delivery: Coroutine[None, None, None]) -> None:
+        """Run a last command's delivery on a task of its own, one that `settle` waits for."""
+        task = asyncio.ensure_future(delivery)
         self._finals.add(task)
         task.add_done_callback(self._finals.discard)
 
