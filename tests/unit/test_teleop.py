@@ -7,6 +7,8 @@ import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
+import pytest
+
 from asimov_cli.model.modes import RobotMode
 from asimov_cli.motion.limits import TELEOP_FIRST_REPEAT_S
 from asimov_cli.motion.teleop import Teleop
@@ -105,14 +107,20 @@ async def test_space_stops_at_once_and_the_held_key_does_not_resume() -> None:
         assert velocities(robot.commands)[-1] == (0.0, -0.2, 0.0)
 
 
-async def test_a_stop_from_another_client_ends_the_motion_and_names_it() -> None:
+@pytest.mark.parametrize(
+    ("damp", "banner"),
+    [(False, "stopped by asimov-bob@desk"), (True, "stopped by asimov-bob@desk, who sent DAMP")],
+)
+async def test_a_stop_from_another_client_ends_the_motion_and_names_it(
+    damp: bool, banner: str
+) -> None:
     async with teleop_on_sim() as (teleop, robot, _):
         teleop.press("q")
         await asyncio.sleep(0.2)
-        teleop.session.on_notice(STOP_TOPIC, stop_notice(1, 1), "asimov-bob@desk")
+        teleop.session.on_notice(STOP_TOPIC, stop_notice(1, 1, damp=damp), "asimov-bob@desk")
         await asyncio.sleep(0.2)
         assert velocities(robot.commands)[-1] == (0.0, 0.0, 0.0)
-        assert teleop.status.banner == "stopped by asimov-bob@desk"
+        assert teleop.status.banner == banner
         assert not teleop.moving
 
 
@@ -127,17 +135,6 @@ async def test_a_stop_that_comes_as_the_key_is_let_go_is_still_named() -> None:
         assert velocities(robot.commands)[-1] == (0.0, 0.0, 0.0)
         assert teleop.status.banner == "stopped by asimov-bob@desk"
         assert not teleop.moving
-
-
-async def test_a_damp_from_another_client_is_named_as_one() -> None:
-    async with teleop_on_sim() as (teleop, robot, _):
-        teleop.press("q")
-        await asyncio.sleep(0.2)
-        notice = stop_notice(1, 1, damp=True)
-        teleop.session.on_notice(STOP_TOPIC, notice, "asimov-bob@desk")
-        await asyncio.sleep(0.2)
-        assert velocities(robot.commands)[-1] == (0.0, 0.0, 0.0)
-        assert teleop.status.banner == "stopped by asimov-bob@desk, who sent DAMP"
 
 
 async def test_damp_in_a_room_sends_its_second_damp_before_a_stand() -> None:
